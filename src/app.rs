@@ -7,6 +7,7 @@ use crate::board::BoardDescription;
 use crate::board::description::SEED_BOARD_TOML;
 use crate::cli::{NavArgs, OnOff, OutputArgs, RunArgs, SimArgs};
 use crate::export::NavExport;
+use crate::nav::filter::FilterSettings;
 use crate::nav::{NavSettings, Navigator};
 use crate::output::EventLevel;
 use crate::pipeline::{self, RunOptions, RunSummary, Shutdown};
@@ -112,6 +113,27 @@ pub fn sim_session(args: &RunArgs) -> Result<Session> {
     })
 }
 
+/// The navigation settings of a run. The seed's board (a source with DAQ ticks) is nulled the
+/// seed's way — still and level — and its filter takes its noise from the board description;
+/// an SI source (a log, a serial IMU) is nulled still only (its tilt is kept as the tilt) and
+/// its filter measures its white noise in that rest window.
+pub fn nav_settings(nav: &NavArgs, board: &BoardDescription, seed_board: bool) -> NavSettings {
+    let filter = (nav.filter == OnOff::On).then(|| {
+        if seed_board {
+            FilterSettings::from_board(board)
+        } else {
+            FilterSettings::for_unknown_imu()
+        }
+    });
+    NavSettings {
+        mechanisation: nav.attitude,
+        level_null: seed_board,
+        filter,
+        cockpit: nav.cockpit.mode(),
+        ..NavSettings::default()
+    }
+}
+
 /// Run a session into the given sink target (already resolved and checked).
 pub fn run_session(
     session: Session,
@@ -154,7 +176,9 @@ pub fn run_session(
         source
     };
 
-    let recording = sink::open(target.clone(), default_blueprint(channels, truth))?;
+    let nav_settings = nav_settings(&nav, &board.description, channels.ticks);
+    let modes = Navigator::new(spec.clone(), nav_settings).modes();
+    let recording = sink::open(target.clone(), default_blueprint(channels, truth, &modes))?;
     if delivery == Delivery::Lossless {
         // Wall-clock stamps would make two runs of one seed differ; sensor time is the index.
         recording.rec.set_log_time_enabled(false);
@@ -166,23 +190,24 @@ pub fn run_session(
         flush_interval_s: if watched_live { 0.1 } else { 2.0 },
         ..LoggerSettings::default()
     };
-    let mut logger =
-        match RerunLogger::new(recording.rec.clone(), logger_settings, &description, truth) {
-            Ok(logger) => logger,
-            Err(e) => {
-                recording.abandon();
-                return Err(e.context("starting the recording"));
-            }
-        };
+    let mut logger = match RerunLogger::new(
+        recording.rec.clone(),
+        logger_settings,
+        &description,
+        truth,
+        &modes,
+    ) {
+        Ok(logger) => logger,
+        Err(e) => {
+            recording.abandon();
+            return Err(e.context("starting the recording"));
+        }
+    };
     if !channels.ticks {
         let note = "this source delivers SI values, not DAQ ticks: the tick channels are absent";
         eprintln!("lowcost-ins: {note}");
         logger.event(0.0, EventLevel::Info, note)?;
     }
-    let nav_settings = NavSettings {
-        mechanisation: nav.attitude,
-        ..NavSettings::default()
-    };
 
     eprintln!("lowcost-ins: {description}");
     // Keys drive the Cockpit when someone watches it live: a paced run or a live device.

@@ -18,7 +18,8 @@
 use crate::app;
 use crate::board::{BoardDescription, BoardSpec};
 use crate::cli::{BenchArgs, RunArgs};
-use crate::nav::{NavSettings, Navigator};
+use crate::nav::filter::FilterSettings;
+use crate::nav::{ModeId, NavSettings, Navigator};
 use crate::pipeline::Shutdown;
 use crate::recording::{RecordingWriter, ReplaySource, header_for};
 use crate::sample::SourceItem;
@@ -235,42 +236,77 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         .filter(|i| matches!(i, SourceItem::Sample { .. }))
         .count() as f64;
 
-    // Repeat the navigation pass until it has run for at least a second, for a steady figure.
-    let mut passes = 0u32;
-    let mut events = Vec::new();
-    // The board description is read once, outside the timed loop.
+    // The board description is read once, outside the timed loops.
     let spec = BoardSpec::seed_board();
-    let t1 = Instant::now();
-    let mut checksum = 0.0;
-    while passes == 0 || t1.elapsed().as_secs_f64() < 1.0 {
-        let mut nav = Navigator::new(spec.clone(), NavSettings::default());
-        for item in &items {
-            match item {
-                // The navigation core does not use GPS (neither did the seed's).
-                SourceItem::Gps(_) | SourceItem::Note { .. } => {}
-                SourceItem::Command { command, .. } => {
-                    nav.command(*command);
-                }
-                SourceItem::Sample { reading, .. } => {
-                    checksum += nav.process(reading, &mut events).angles.bank_rad
-                }
-            }
-        }
-        passes += 1;
-    }
-    let nav_s = t1.elapsed().as_secs_f64() / f64::from(passes);
+    let levelling_only = NavSettings::default();
+    let both = NavSettings {
+        filter: Some(FilterSettings::from_board(&BoardDescription::seed())),
+        cockpit: ModeId::Filter,
+        ..NavSettings::default()
+    };
+    let (lev_s, lev_passes, lev_sum) = time_navigation(&spec, levelling_only, &items);
+    let (both_s, both_passes, both_sum) = time_navigation(&spec, both, &items);
     outln!("parts alone ({part_s:.0} s of records in memory):")?;
     outln!(
         "  simulator          {:10.0} records/s  ({:.0}× the sample rate)",
         n / sim_s,
         n / sim_s / args.rate
     )?;
+    // The results are printed so the optimiser cannot drop the work being timed.
     outln!(
-        "  navigation core    {:10.0} records/s  ({:.0}× the sample rate; {passes} passes, mean bank {:.4} rad)",
-        n / nav_s,
-        n / nav_s / args.rate,
-        // The result is printed so the optimiser cannot drop the work being timed.
-        checksum / (f64::from(passes) * n)
+        "  navigation core    {:10.0} records/s  ({:.0}× the sample rate; levelling alone; {lev_passes} passes, mean bank {:.4} rad)",
+        n / lev_s,
+        n / lev_s / args.rate,
+        lev_sum / (f64::from(lev_passes) * n)
+    )?;
+    outln!(
+        "  with the filter    {:10.0} records/s  ({:.0}× the sample rate; levelling and filter; {both_passes} passes, mean bank {:.4} rad)",
+        n / both_s,
+        n / both_s / args.rate,
+        both_sum / (f64::from(both_passes) * n)
+    )?;
+    outln!(
+        "  filter's cost      {:10.3} µs per record  (both modes ×{:.2} the levelling alone)",
+        (both_s - lev_s) / n * 1e6,
+        both_s / lev_s
     )?;
     Ok(())
+}
+
+/// Navigate `items` repeatedly for at least a second; returns the seconds per pass, the
+/// passes and a checksum of the cockpit's bank (so the work cannot be optimised away).
+fn time_navigation(
+    spec: &BoardSpec,
+    settings: NavSettings,
+    items: &[SourceItem],
+) -> (f64, u32, f64) {
+    let mut passes = 0u32;
+    let mut events = Vec::new();
+    let t1 = Instant::now();
+    let mut checksum = 0.0;
+    while passes == 0 || t1.elapsed().as_secs_f64() < 1.0 {
+        let mut nav = Navigator::new(spec.clone(), settings);
+        for item in items {
+            match item {
+                SourceItem::Gps(_) | SourceItem::Note { .. } => {}
+                SourceItem::Command { command, .. } => {
+                    nav.command(*command);
+                }
+                SourceItem::Sample { reading, .. } => {
+                    checksum += nav
+                        .process(reading, &mut events)
+                        .cockpit_solution()
+                        .angles
+                        .bank_rad
+                }
+            }
+        }
+        events.clear();
+        passes += 1;
+    }
+    (
+        t1.elapsed().as_secs_f64() / f64::from(passes),
+        passes,
+        checksum,
+    )
 }

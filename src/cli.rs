@@ -45,6 +45,29 @@ pub enum Cmd {
     Scenarios,
     /// Rerun the seed's drift experiments (Tables 4 and 5) on the simulator over several seeds.
     Drift(DriftArgs),
+    /// The error-state filter's accuracy on the simulated board over seeds (rest, circling and
+    /// swinging at 70°, consistency), beside the levelling and the seed's figures.
+    Accuracy(AccuracyArgs),
+    /// Score the navigation modes against optical truth: BROAD benchmark trials (files or
+    /// directories of `.csv`/`.csv.gz`), beside the published filters on the same files.
+    Score(ScoreArgs),
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct AccuracyArgs {
+    /// Number of random seeds (simulated board units) per scenario.
+    #[arg(long, default_value_t = 20, value_parser = parse_seed_count, allow_negative_numbers = true)]
+    pub seeds: u64,
+    /// Board description to simulate (default: the seed's board, assets/board.toml).
+    #[arg(long, value_name = "FILE.toml")]
+    pub board: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct ScoreArgs {
+    /// BROAD trial files, or directories holding them.
+    #[arg(required = true, value_name = "FILE|DIR")]
+    pub paths: Vec<PathBuf>,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -133,6 +156,30 @@ pub struct NavArgs {
     /// Attitude mechanisation: quaternion, or the seed's Euler angles (singular at ±90° pitch).
     #[arg(long, value_enum, default_value_t = Mechanisation::Quaternion)]
     pub attitude: Mechanisation,
+    /// The error-state Kalman filter beside the seed's levelling (on), or the levelling alone.
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    pub filter: OnOff,
+    /// The mode the Cockpit and the 3D boards follow (the plots show every mode).
+    #[arg(long, value_enum, default_value_t = CockpitMode::Filter)]
+    pub cockpit: CockpitMode,
+}
+
+/// The navigation mode the Cockpit follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CockpitMode {
+    /// The error-state Kalman filter (the levelling while the filter is off).
+    Filter,
+    /// The seed's gravity levelling.
+    Levelling,
+}
+
+impl CockpitMode {
+    pub fn mode(self) -> crate::nav::ModeId {
+        match self {
+            CockpitMode::Filter => crate::nav::ModeId::Filter,
+            CockpitMode::Levelling => crate::nav::ModeId::Levelling,
+        }
+    }
 }
 
 /// Where the results go and how fast.
@@ -388,6 +435,8 @@ impl RunArgs {
             nav: NavArgs {
                 feedback: if feedback { OnOff::On } else { OnOff::Off },
                 attitude: Mechanisation::Quaternion,
+                filter: OnOff::On,
+                cockpit: CockpitMode::Filter,
             },
             out: OutputArgs::to_file(save),
         }

@@ -13,9 +13,13 @@
 //! | `gyro_bias_x_deg_s, …_y_, …_z_` | the gyro bias the levelling has estimated and subtracts (after Null), body frame, °/s |
 //! | `accel_x_m_s2, …` `gyro_x_deg_s, …` | the corrected sensor readings in the body frame |
 //! | `feedback, initialized` | 1/0: levelling on; velocity and position running |
+//! | `filter_…` | with the filter running: the same solution from the filter (`filter_qw` … `filter_gyro_bias_z_deg_s`), its accelerometer bias (`filter_accel_bias_x_m_s2`, …), 1 σ of tilt, heading and position (`filter_tilt_sigma_deg`, `filter_heading_sigma_deg`, `filter_pos_sigma_e_m`, …), `filter_at_rest` and `filter_initialized` (1/0) |
 //!
-//! Before Initialize, velocity and position are 0 (they start there, seed §6.4). Values are
-//! written with Rust's shortest round-trip formatting, so nothing is lost to printing.
+//! The columns without a prefix are the seed's levelling (the mode of 2000), those with
+//! `filter_` the Kalman filter's, side by side on the same records (one file, columns per
+//! mode). Before Initialize, velocity and position are 0 (they start there, seed §6.4); the
+//! filter's columns are NaN before it starts. Values are written with Rust's shortest
+//! round-trip formatting, so nothing is lost to printing.
 
 use crate::output::NavRecord;
 use anyhow::{Context, Result};
@@ -29,6 +33,15 @@ gyro_bias_x_deg_s,gyro_bias_y_deg_s,gyro_bias_z_deg_s,\
 accel_x_m_s2,accel_y_m_s2,accel_z_m_s2,gyro_x_deg_s,gyro_y_deg_s,gyro_z_deg_s,\
 feedback,initialized";
 
+/// The filter's columns, after [`HEADER`] when the filter runs.
+pub const FILTER_HEADER: &str = "filter_qw,filter_qx,filter_qy,filter_qz,\
+filter_bank_deg,filter_pitch_deg,filter_heading_deg,\
+filter_pos_e_m,filter_pos_n_m,filter_pos_u_m,filter_vel_e_m_s,filter_vel_n_m_s,filter_vel_u_m_s,\
+filter_gyro_bias_x_deg_s,filter_gyro_bias_y_deg_s,filter_gyro_bias_z_deg_s,\
+filter_accel_bias_x_m_s2,filter_accel_bias_y_m_s2,filter_accel_bias_z_m_s2,\
+filter_tilt_sigma_deg,filter_heading_sigma_deg,filter_pos_sigma_e_m,filter_pos_sigma_n_m,filter_pos_sigma_u_m,\
+filter_at_rest,filter_initialized";
+
 /// Writes the solution rows.
 pub struct NavExport {
     path: PathBuf,
@@ -37,6 +50,8 @@ pub struct NavExport {
     period_s: f64,
     next_t_s: f64,
     rows: u64,
+    /// Whether the filter's columns are written (decided by the first record).
+    filter_columns: Option<bool>,
 }
 
 impl NavExport {
@@ -44,14 +59,14 @@ impl NavExport {
     pub fn create(path: &Path, rate_hz: Option<f64>) -> Result<Self> {
         let file = File::create(path)
             .with_context(|| format!("--export: cannot create {}", path.display()))?;
-        let mut out = BufWriter::with_capacity(1 << 16, file);
-        writeln!(out, "{HEADER}").with_context(|| format!("writing {}", path.display()))?;
+        let out = BufWriter::with_capacity(1 << 16, file);
         Ok(Self {
             path: path.to_path_buf(),
             out,
             period_s: rate_hz.map_or(0.0, |r| 1.0 / r),
             next_t_s: f64::NEG_INFINITY,
             rows: 0,
+            filter_columns: None,
         })
     }
 
@@ -75,12 +90,21 @@ impl NavExport {
 
     fn row(&mut self, r: &NavRecord) -> std::io::Result<()> {
         let s = &r.state;
+        let with_filter = *self.filter_columns.get_or_insert_with(|| {
+            let _ = if s.filter.is_some() {
+                writeln!(self.out, "{HEADER},{FILTER_HEADER}")
+            } else {
+                writeln!(self.out, "{HEADER}")
+            };
+            s.filter.is_some()
+        });
+        let lev = &s.levelling.solution;
         // q and −q are the same attitude; the one with w ≥ 0 keeps the columns continuous.
-        let q = *s.world_from_body.quaternion();
+        let q = *lev.world_from_body.quaternion();
         let q = if q.w < 0.0 { -q } else { q };
-        let p = s.position_world_m;
-        let v = s.velocity_world_m_s;
-        let b = s.levelling.rate_offset_body_rad_s.map(f64::to_degrees);
+        let p = lev.position_world_m;
+        let v = lev.velocity_world_m_s;
+        let b = lev.gyro_bias_body_rad_s.map(f64::to_degrees);
         let a = s.imu.accel_body_m_s2;
         let w = s.imu.gyro_body_rad_s.map(f64::to_degrees);
         let values = [
@@ -89,9 +113,9 @@ impl NavExport {
             q.i,
             q.j,
             q.k,
-            s.angles.bank_rad.to_degrees(),
-            s.angles.pitch_rad.to_degrees(),
-            s.angles.compass_heading_deg(),
+            lev.angles.bank_rad.to_degrees(),
+            lev.angles.pitch_rad.to_degrees(),
+            lev.angles.compass_heading_deg(),
             p.x,
             p.y,
             p.z,
@@ -113,18 +137,74 @@ impl NavExport {
             // turns a −0 (a level board's bank, say) into 0 and changes nothing else.
             write!(self.out, "{},", v + 0.0)?;
         }
-        writeln!(
+        write!(
             self.out,
             "{},{}",
-            u8::from(s.feedback_on),
+            u8::from(s.levelling.feedback_on),
             u8::from(s.initialized)
         )?;
+        if with_filter {
+            self.filter_row(s)?;
+        }
+        writeln!(self.out)?;
         self.rows += 1;
         Ok(())
     }
 
+    fn filter_row(&mut self, s: &crate::nav::NavState) -> std::io::Result<()> {
+        let f = s.filter.as_ref().filter(|f| f.initialized);
+        let mut values = [f64::NAN; 24];
+        if let Some(f) = f {
+            let sol = &f.solution;
+            let q = *sol.world_from_body.quaternion();
+            let q = if q.w < 0.0 { -q } else { q };
+            let (p, v) = (sol.position_world_m, sol.velocity_world_m_s);
+            let b = sol.gyro_bias_body_rad_s.map(f64::to_degrees);
+            let a = sol.accel_bias_body_m_s2;
+            let sg = sol.sigma;
+            let tilt = sg.map_or(f64::NAN, |g| g.attitude_world_rad.xy().norm().to_degrees());
+            let heading = sg.map_or(f64::NAN, |g| g.attitude_world_rad.z.to_degrees());
+            let ps = sg.map_or(nalgebra::Vector3::repeat(f64::NAN), |g| g.position_world_m);
+            values = [
+                q.w,
+                q.i,
+                q.j,
+                q.k,
+                sol.angles.bank_rad.to_degrees(),
+                sol.angles.pitch_rad.to_degrees(),
+                sol.angles.compass_heading_deg(),
+                p.x,
+                p.y,
+                p.z,
+                v.x,
+                v.y,
+                v.z,
+                b.x,
+                b.y,
+                b.z,
+                a.x,
+                a.y,
+                a.z,
+                tilt,
+                heading,
+                ps.x,
+                ps.y,
+                ps.z,
+            ];
+        }
+        for v in values {
+            write!(self.out, ",{}", v + 0.0)?;
+        }
+        let at_rest = f.is_some_and(|f| f.diagnostics.at_rest);
+        write!(self.out, ",{},{}", u8::from(at_rest), u8::from(f.is_some()))
+    }
+
     /// Flush and close; returns the number of rows written.
     pub fn finish(mut self) -> Result<u64> {
+        if self.filter_columns.is_none() {
+            writeln!(self.out, "{HEADER}")
+                .with_context(|| format!("writing {}", self.path.display()))?;
+        }
         self.out
             .flush()
             .with_context(|| format!("writing {}", self.path.display()))?;

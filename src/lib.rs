@@ -17,6 +17,7 @@ macro_rules! outln {
     }};
 }
 
+pub mod accuracy;
 pub mod app;
 pub mod attitude;
 pub mod bench;
@@ -35,6 +36,7 @@ pub mod pipeline;
 pub mod progress;
 pub mod recording;
 pub mod sample;
+pub mod score;
 pub mod source;
 pub mod toml_file;
 pub mod viz;

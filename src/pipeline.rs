@@ -246,6 +246,7 @@ fn describe_event(e: &NavEvent) -> (EventLevel, String) {
                 "Euler mechanisation singular at pitch {pitch_deg:.1}° (cos β → 0): angles held; use --attitude quaternion"
             ),
         ),
+        NavEvent::Filter(f) => describe_filter_event(f),
         NavEvent::AtRail { channel, ticks } => (
             EventLevel::Warn,
             format!(
@@ -253,6 +254,58 @@ fn describe_event(e: &NavEvent) -> (EventLevel, String) {
                  (a gain too high for the range, or a motion beyond it)",
                 if *ticks == 0 { "bottom" } else { "top" }
             ),
+        ),
+    }
+}
+
+fn describe_filter_event(e: &crate::nav::filter::FilterEvent) -> (EventLevel, String) {
+    use crate::nav::filter::{FilterEvent, STUCK_S};
+    match e {
+        FilterEvent::Started {
+            heading_from_mag,
+            tilt_deg,
+            gyro_noise_deg_s_rt_hz,
+            accel_noise_ug_rt_hz,
+        } => (
+            EventLevel::Info,
+            format!(
+                "filter: started, tilted {tilt_deg:.2}° from level (from the accelerometers), heading {}; \
+                 noise gyro {gyro_noise_deg_s_rt_hz:.4} °/s/√Hz, accelerometer {accel_noise_ug_rt_hz:.0} µg/√Hz",
+                if *heading_from_mag {
+                    "from the magnetometer (magnetic north)"
+                } else {
+                    "declared: the long axis is north"
+                }
+            ),
+        ),
+        FilterEvent::MagUnusable { norm_ut } => (
+            EventLevel::Warn,
+            format!(
+                "filter: the magnetic field at Initialize is {norm_ut:.1} µT, no Earth field \
+                 (22–67 µT): the magnetometer is not used this run"
+            ),
+        ),
+        FilterEvent::Saturated { gyro } => (
+            EventLevel::Warn,
+            format!(
+                "filter: {} at its full scale: aiding refused while it is",
+                if *gyro {
+                    "a gyro reads"
+                } else {
+                    "an accelerometer reads"
+                }
+            ),
+        ),
+        FilterEvent::Stuck { channel } => (
+            EventLevel::Warn,
+            format!(
+                "filter: channel {channel} has read the same value for {STUCK_S} s (stuck?): \
+                 aiding refused until it changes"
+            ),
+        ),
+        FilterEvent::NonFinite => (
+            EventLevel::Warn,
+            "filter: a record that is not a number was skipped (further ones silently)".into(),
         ),
     }
 }
@@ -532,7 +585,14 @@ mod tests {
 
     fn run_unplugged(delivery: Delivery) -> (Result<RunSummary>, usize) {
         let (rec, storage) = rerun::RecordingStreamBuilder::new("test").memory().unwrap();
-        let mut logger = RerunLogger::new(rec, LoggerSettings::default(), "test", false).unwrap();
+        let mut logger = RerunLogger::new(
+            rec,
+            LoggerSettings::default(),
+            "test",
+            false,
+            &[crate::nav::ModeId::Levelling],
+        )
+        .unwrap();
         let source = Unplugged {
             sent: 0,
             good: 1000,

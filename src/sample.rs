@@ -74,6 +74,17 @@ pub struct Truth {
     pub velocity_world_m_s: Vector3<f64>,
     /// Board temperature, °C.
     pub temp_c: f64,
+    /// The sensors' true biases at this sample, where the simulator knows them (not stored
+    /// in raw recordings: a replay has `None`).
+    pub sensor_bias: Option<SensorBias>,
+}
+
+/// The true bias of each sensor (zero offset, temperature drift and wander), in SI along the
+/// body axes, before any Null: what a Null would measure, and what is left of it after one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorBias {
+    pub accel_m_s2: Vector3<f64>,
+    pub gyro_rad_s: Vector3<f64>,
 }
 
 /// The Cockpit's buttons (seed §5.3.1), from a key press or a scenario's schedule.
@@ -108,6 +119,8 @@ pub struct GpsFix {
 }
 
 /// Anything an acquisition thread delivers, in sensor-time order.
+// The sample is the variant of almost every item: boxing it would allocate per record.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum SourceItem {
     Sample {

@@ -1,6 +1,7 @@
 //! End-to-end tests of the main job as a user runs it: the binary writes a .rrd, and the file is
 //! read back through Rerun's own decoder and checked entity by entity.
 
+use lowcost_ins::nav::ModeId;
 use lowcost_ins::viz::paths;
 use re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
@@ -222,7 +223,13 @@ fn cockpit_and_3d_are_logged_at_display_rate_with_a_stored_layout() {
         assert!(rec.entity(entity).rows >= 1, "{entity}");
     }
     // The paths: finished 10 s segments plus a head, both estimated and true.
-    for prefix in [paths::PATH_ESTIMATED, paths::PATH_TRUE] {
+    let levelling_path = paths::mode_world_path(ModeId::Levelling);
+    let filter_path = paths::mode_world_path(ModeId::Filter);
+    for prefix in [
+        levelling_path.as_str(),
+        filter_path.as_str(),
+        paths::PATH_TRUE,
+    ] {
         let segs = rec.paths_under(&format!("{prefix}/seg")).len();
         assert!((9..=11).contains(&segs), "{prefix}: {segs} segments");
         assert!(rec.entities.contains_key(&format!("{prefix}/head")));
@@ -265,14 +272,19 @@ fn events_record_the_cockpit_buttons() {
     }
 }
 
-/// Attitude error of a (estimated, true) series after `from_s`, in degrees.
-fn max_error_after(rec: &Recording, entity: &str, from_s: f64) -> f64 {
-    let e = rec.entity(entity);
-    e.times_s
+/// Largest error of a mode's angle (`paths::BANK`, …) against the truth after `from_s`, deg.
+fn max_error_after(rec: &Recording, mode: ModeId, leaf: &str, from_s: f64) -> f64 {
+    let est = rec.entity(&paths::mode_path(mode, leaf));
+    let truth = rec.entity(&paths::truth_path(leaf));
+    assert_eq!(
+        est.times_s, truth.times_s,
+        "{leaf}: estimate and truth share the frames"
+    );
+    est.times_s
         .iter()
-        .zip(&e.scalars)
+        .zip(est.scalars.iter().zip(&truth.scalars))
         .filter(|(t, _)| **t >= from_s)
-        .map(|(_, v)| (v[0] - v[1]).abs())
+        .map(|(_, (e, t))| (e[0] - t[0]).abs())
         .fold(0.0, f64::max)
 }
 
@@ -281,8 +293,8 @@ fn with_feedback_bank_and_pitch_stay_close_to_the_truth_at_rest() {
     let rec = decode(&default_run().1);
     // The last 20 s are rest (after 104 s), 85 s after Initialize; the levelling has had 5 s.
     const BOUND_DEG: f64 = 1.0;
-    for entity in [paths::NAV_BANK, paths::NAV_PITCH] {
-        let err = max_error_after(&rec, entity, 109.0);
+    for entity in [paths::BANK, paths::PITCH] {
+        let err = max_error_after(&rec, ModeId::Levelling, entity, 109.0);
         assert!(
             err < BOUND_DEG,
             "{entity}: {err:.3}° from the truth at rest"
@@ -298,7 +310,12 @@ fn without_feedback_the_attitude_drifts_further() {
     let off = decode(&dir.path().join("off.rrd"));
     let on = decode(&default_run().1);
     let tilt = |r: &Recording| {
-        max_error_after(r, paths::NAV_BANK, 109.0).max(max_error_after(r, paths::NAV_PITCH, 109.0))
+        max_error_after(r, ModeId::Levelling, paths::BANK, 109.0).max(max_error_after(
+            r,
+            ModeId::Levelling,
+            paths::PITCH,
+            109.0,
+        ))
     };
     assert!(
         !off.entity(paths::EVENTS)
@@ -314,7 +331,7 @@ fn without_feedback_the_attitude_drifts_further() {
     );
     // Levelling cannot see the heading and must not turn it: at rest after the swings, the
     // heading error with feedback is the gyros' own, as without.
-    let heading = |r: &Recording| max_error_after(r, paths::NAV_HEADING, 109.0);
+    let heading = |r: &Recording| max_error_after(r, ModeId::Levelling, paths::HEADING, 109.0);
     assert!(
         heading(&on) < heading(&off) + 1.0,
         "heading error at rest: on {:.2}°, off {:.2}°",
@@ -391,7 +408,7 @@ fn the_euler_mechanisation_reports_its_singularity_and_the_quaternion_does_not()
     assert!(!singular("quat.rrd"));
     // Through the vertical and back the quaternion keeps bank and pitch near the truth.
     let quat = decode(&dir.path().join("quat.rrd"));
-    let err = max_error_after(&quat, paths::NAV_PITCH, 40.0);
+    let err = max_error_after(&quat, ModeId::Levelling, paths::PITCH, 40.0);
     assert!(err < 2.0, "pitch error after the loop: {err:.2}°");
 }
 
@@ -643,13 +660,13 @@ fn a_scenario_file_runs_and_a_broken_one_names_its_line() {
     assert!(out.status.success(), "{}", stderr(&out));
     let rec = decode(&dir.path().join("mine.rrd"));
     assert_eq!(rec.entity(paths::RAW_TICKS).scalars.len(), 7 * 300);
-    let heading = rec.entity(paths::NAV_HEADING);
+    let heading = rec.entity(&paths::truth_path(paths::HEADING));
     let true_end = heading
         .scalars
         .iter()
         .zip(&heading.times_s)
         .filter(|(_, t)| **t > 6.9)
-        .map(|(v, _)| v[1])
+        .map(|(v, _)| v[0])
         .next()
         .unwrap();
     assert!(
@@ -1209,4 +1226,143 @@ fn a_report_read_by_a_reader_that_goes_away_ends_quietly() {
     let err = stderr(&out);
     assert!(out.status.success(), "{:?}: {err}", out.status);
     assert!(!err.contains("panicked"), "{err}");
+}
+
+/// The BROAD trials of the shared data (CI runs with a copy of `shared/` beside the clone).
+fn broad_dir() -> PathBuf {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/broad");
+    assert!(
+        dir.is_dir(),
+        "{}: the BROAD trials are needed (../shared/data/broad beside the repository)",
+        dir.display()
+    );
+    dir
+}
+
+#[test]
+fn on_the_broad_trials_the_filter_beats_madgwick_on_every_trial_and_the_levelling_on_average() {
+    use lowcost_ins::nav::filter::FilterSettings;
+    use lowcost_ins::score;
+    let files = score::trials_in(&broad_dir()).unwrap();
+    assert_eq!(files.len(), 5);
+    let results = score::score_files(&files, FilterSettings::for_unknown_imu()).unwrap();
+    let mut mean = [0.0f64; 4];
+    for r in &results {
+        let (_, peers) = score::PEERS.iter().find(|(n, _)| *n == r.name).unwrap();
+        let f = r.filter.unwrap();
+        let l = r.levelling.unwrap();
+        let madgwick_incl = peers[1].0;
+        assert!(
+            f.inclination_deg < madgwick_incl,
+            "{}: filter {:.2}° vs Madgwick {madgwick_incl}°",
+            r.name,
+            f.inclination_deg
+        );
+        mean[0] += f.inclination_deg / 5.0;
+        mean[1] += f.heading_deg / 5.0;
+        mean[2] += l.inclination_deg / 5.0;
+        mean[3] += l.heading_deg / 5.0;
+    }
+    // What the filter reaches today (0.87° / 1.38°), held as a regression bar; VQF's
+    // 0.62° inclination is not reached yet (README, "Accuracy").
+    assert!(mean[0] < 0.95, "mean inclination {:.2}°", mean[0]);
+    assert!(
+        mean[0] < 0.5 * mean[2],
+        "filter {:.2}° vs levelling {:.2}°",
+        mean[0],
+        mean[2]
+    );
+    // Heading below VQF 9-axis (1.39°) on average.
+    assert!(mean[1] < 1.39, "mean heading {:.2}°", mean[1]);
+}
+
+#[test]
+fn the_score_command_prints_every_trial_beside_the_peers() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = run(&["score", broad_dir().to_str().unwrap()], dir.path());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    for name in [
+        "11_undisturbed",
+        "16_undisturbed",
+        "25_disturbed",
+        "31_disturbed",
+        "33_disturbed",
+        "mean",
+    ] {
+        assert!(text.contains(name), "{text}");
+    }
+    assert!(text.contains("VQF 9-axis"), "{text}");
+    // A file that is not a trial is named as such.
+    std::fs::write(dir.path().join("x.csv"), "a,b\n1,2\n").unwrap();
+    let out = run(&["score", "x.csv"], dir.path());
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("x.csv:1: not a BROAD trial"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn the_filter_finds_the_rest_phases_gyro_offsets_and_the_turn_of_the_gnss_ins_sim_logs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for board in ["bosch", "nxp"] {
+        let log = shared_log(board);
+        let csv = format!("{board}-filter.csv");
+        ok(
+            run(
+                &[
+                    "import",
+                    log.to_str().unwrap(),
+                    "--preset",
+                    "gnss-ins-sim",
+                    "--save",
+                    "f.rrd",
+                    "--export",
+                    &csv,
+                ],
+                d,
+            ),
+            "import",
+        );
+        let (header, rows) = export_rows(&d.join(&csv));
+        let col = |name: &str| header.iter().position(|c| c == name).unwrap();
+        let (t, rest, hdg) = (col("t_s"), col("filter_at_rest"), col("filter_heading_deg"));
+        // ~2 s at rest, the turn, ~2 s at rest: the Null takes the first second, the rest
+        // detector its 0.3 s hold, then rest until the turn starts; and again after it.
+        let at_rest = |from: f64, to: f64| {
+            rows.iter()
+                .filter(|r| r[t] >= from && r[t] < to)
+                .all(|r| r[rest] == 1.0)
+        };
+        let moving = |from: f64, to: f64| {
+            rows.iter()
+                .filter(|r| r[t] >= from && r[t] < to)
+                .all(|r| r[rest] == 0.0)
+        };
+        assert!(at_rest(1.35, 1.5), "{board}: rest before the turn");
+        assert!(moving(2.5, 7.5), "{board}: the turn is motion");
+        assert!(at_rest(8.4, 9.9), "{board}: rest after the turn");
+        // The heading change of the turn: the gyro z integral (357.4° Bosch, 359.8° NXP,
+        // from the log's own rest-corrected gyro), read from the filter's heading.
+        let end = rows.last().unwrap()[hdg];
+        let expected = if board == "bosch" { 357.36 } else { 359.80 };
+        assert!(
+            (end - expected).abs() < 0.3,
+            "{board}: heading after the turn {end}° vs {expected}°"
+        );
+        // Gyro offsets: the Null removed the first second's mean; what the filter adds from
+        // the rest after it is small (hundredths of °/s) and finite.
+        for axis in ["x", "y", "z"] {
+            let b = rows.last().unwrap()[col(&format!("filter_gyro_bias_{axis}_deg_s"))];
+            assert!(b.is_finite() && b.abs() < 0.05, "{board} {axis}: {b}");
+        }
+        let events = decode(&d.join("f.rrd"))
+            .entity(paths::EVENTS)
+            .texts
+            .join("\n");
+        assert!(events.contains("filter: started, tilted"), "{events}");
+    }
 }

@@ -125,15 +125,15 @@ impl Experiment {
                     };
                     let origin = *origin.get_or_insert(truth.position_world_m);
                     if next < READ_OUT_S.len() && reading.t_s() - *t0 >= READ_OUT_S[next] {
-                        let up_est = state.world_from_body.inverse() * Vector3::z();
+                        let sol = &state.levelling.solution;
+                        let up_est = sol.world_from_body.inverse() * Vector3::z();
                         let up_true = truth.world_from_body.inverse() * Vector3::z();
                         out.tilt_deg[next] = up_est.angle(&up_true).to_degrees();
                         let h_true =
                             EulerAngles::from_quaternion(&truth.world_from_body).heading_rad;
-                        out.heading_deg[next] = wrap_pi(state.angles.heading_rad - h_true)
-                            .abs()
-                            .to_degrees();
-                        let error_m = state.position_world_m - (truth.position_world_m - origin);
+                        out.heading_deg[next] =
+                            wrap_pi(sol.angles.heading_rad - h_true).abs().to_degrees();
+                        let error_m = sol.position_world_m - (truth.position_world_m - origin);
                         out.position_m[next] = error_m.norm();
                         out.vertical_m[next] = error_m.z.abs();
                         next += 1;

@@ -1,34 +1,59 @@
-//! Navigation: the seed's Espresso chain (§5.3.2) as one stateful orchestrator.
+//! Navigation, layered as the DESIGN's rules of thumb say: a front end that runs once per
+//! record (sensor model, Null, rail watch; `front_end`), then the modes side by side on the
+//! same corrected record, each with its own commands, diagnostics and solution:
+//! - `levelling` — the seed's Espresso chain of 2000 (§5.3.2, §6): strapdown with the
+//!   constant-rate gravity levelling while Feedback is on, the free inertial solution while it
+//!   is off (`seed_mode`);
+//! - `filter` — the error-state Kalman filter with gravity, magnetometer and rest aiding
+//!   (`filter`), the thesis' outlook (§7.2.4, §8–9).
 //!
-//! Per record: sensor model (temperature compensation, null offset, ticks → SI) → subtract the
-//! levelled rate offset and add the levelling correction → attitude (quaternion or the seed's
-//! Euler mechanisation) → specific force to the world frame, gravity removed → velocity →
-//! position. Commands (Null, Initialize, Feedback) arrive between records. Before the first
-//! Initialize only the attitude runs (the Cockpit is alive from switch-on); velocity and
-//! position start at Initialize, from rest at the origin (seed §6.4).
+//! Commands (Null, Initialize, Feedback) arrive between records. Before the first Initialize
+//! only the levelling's attitude runs (the Cockpit is alive from switch-on); the filter
+//! starts at Initialize.
 
+pub mod filter;
+pub mod front_end;
 pub mod levelling;
 pub mod nulling;
+pub mod seed_mode;
 pub mod sensor_model;
+pub mod solution;
 pub mod strapdown;
 
-use crate::attitude::EulerAngles;
-use crate::board::{BoardSpec, CHANNEL_COUNT, CHANNELS};
-use crate::consts::STANDARD_GRAVITY_M_S2;
 use crate::sample::{Command, Reading, SiSample};
-use levelling::{Levelling, LevellingDiagnostics, LevellingSettings};
-use nalgebra::{UnitQuaternion, Vector3};
-use nulling::Nuller;
-use sensor_model::{NullOffsets, SensorModel};
-use strapdown::Translation;
+use filter::{Filter, FilterDiagnostics, FilterEvent, FilterSettings};
+use front_end::FrontEnd;
+use levelling::LevellingSettings;
+use seed_mode::{LevellingMode, LevellingState};
+use sensor_model::NullOffsets;
+use solution::Solution;
 
-/// Which attitude mechanisation runs.
+/// Which attitude mechanisation the levelling mode runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Mechanisation {
     /// Unit quaternion with the two-sample coning algorithm (no singularity).
     Quaternion,
     /// The seed's Euler-angle rates, summed (singular at ±90° pitch).
     Euler,
+}
+
+/// A navigation mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ModeId {
+    Levelling,
+    Filter,
+}
+
+impl ModeId {
+    pub const ALL: [ModeId; 2] = [ModeId::Levelling, ModeId::Filter];
+
+    /// Name in entity paths, the export and messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModeId::Levelling => "levelling",
+            ModeId::Filter => "filter",
+        }
+    }
 }
 
 /// Settings of the navigation, with documented defaults.
@@ -38,6 +63,12 @@ pub struct NavSettings {
     pub levelling: LevellingSettings,
     /// Levelling state at start (the scenario or a key switches it later).
     pub feedback_at_start: bool,
+    /// A Null assumes the board level (the seed's procedure, for its board); else only still.
+    pub level_null: bool,
+    /// The filter mode, if it runs.
+    pub filter: Option<FilterSettings>,
+    /// The mode the Cockpit follows (the levelling while the chosen one has not started).
+    pub cockpit: ModeId,
 }
 
 impl Default for NavSettings {
@@ -46,6 +77,9 @@ impl Default for NavSettings {
             mechanisation: Mechanisation::Quaternion,
             levelling: LevellingSettings::default(),
             feedback_at_start: false,
+            level_null: true,
+            filter: None,
+            cockpit: ModeId::Levelling,
         }
     }
 }
@@ -75,195 +109,146 @@ pub enum NavEvent {
         channel: &'static str,
         ticks: u16,
     },
+    Filter(FilterEvent),
 }
 
-/// The navigation solution after one record.
+/// The filter mode's part of a record's state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterState {
+    pub solution: Solution,
+    pub diagnostics: FilterDiagnostics,
+    pub initialized: bool,
+}
+
+/// The navigation after one record: the corrected record and every mode's solution.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NavState {
     /// The record as the navigation used it: in SI, temperature-compensated and nulled.
     pub imu: SiSample,
-    pub world_from_body: UnitQuaternion<f64>,
-    pub angles: EulerAngles,
-    pub velocity_world_m_s: Vector3<f64>,
-    pub position_world_m: Vector3<f64>,
-    pub levelling: LevellingDiagnostics,
-    pub feedback_on: bool,
     pub nulling: bool,
     pub initialized: bool,
+    pub levelling: LevellingState,
+    pub filter: Option<FilterState>,
+    pub cockpit: ModeId,
 }
 
-/// The navigation orchestrator.
+impl NavState {
+    /// A mode's solution, if it runs (and, for the filter, has started).
+    pub fn solution(&self, mode: ModeId) -> Option<&Solution> {
+        match mode {
+            ModeId::Levelling => Some(&self.levelling.solution),
+            ModeId::Filter => self
+                .filter
+                .as_ref()
+                .filter(|f| f.initialized)
+                .map(|f| &f.solution),
+        }
+    }
+
+    /// The solution the Cockpit shows.
+    pub fn cockpit_solution(&self) -> &Solution {
+        self.solution(self.cockpit)
+            .unwrap_or(&self.levelling.solution)
+    }
+}
+
+/// The navigation orchestrator: the front end, then every mode that runs.
 pub struct Navigator {
-    settings: NavSettings,
-    sensors: SensorModel,
-    nuller: Nuller,
-    levelling: Levelling,
-    feedback_on: bool,
+    front: FrontEnd,
+    levelling: LevellingMode,
+    filter: Option<Filter>,
+    cockpit: ModeId,
     initialized: bool,
-    world_from_body: UnitQuaternion<f64>,
-    euler: EulerAngles,
-    euler_singular: bool,
-    translation: Translation,
-    /// Previous record's corrected rate, world acceleration and time (the interval's start).
-    previous: Option<(Vector3<f64>, Vector3<f64>, f64)>,
-    /// The converter's top code, and the channels already reported at a rail.
-    max_ticks: u16,
-    at_rail_reported: [bool; CHANNEL_COUNT],
+    filter_events: Vec<FilterEvent>,
 }
 
 impl Navigator {
-    pub fn new(board: BoardSpec, settings: NavSettings) -> Self {
-        let max_ticks = board.adc.max_ticks();
+    pub fn new(board: crate::board::BoardSpec, settings: NavSettings) -> Self {
         Self {
-            settings,
-            sensors: SensorModel::new(board),
-            nuller: Nuller::default(),
-            levelling: Levelling::new(settings.levelling),
-            feedback_on: settings.feedback_at_start,
+            front: FrontEnd::new(board, settings.level_null),
+            levelling: LevellingMode::new(
+                settings.mechanisation,
+                settings.levelling,
+                settings.feedback_at_start,
+            ),
+            filter: settings.filter.map(Filter::new),
+            cockpit: settings.cockpit,
             initialized: false,
-            world_from_body: UnitQuaternion::identity(),
-            euler: EulerAngles::default(),
-            euler_singular: false,
-            translation: Translation::default(),
-            previous: None,
-            max_ticks,
-            at_rail_reported: [false; CHANNEL_COUNT],
+            filter_events: Vec::new(),
         }
+    }
+
+    /// The modes that run, in order.
+    pub fn modes(&self) -> Vec<ModeId> {
+        let mut m = vec![ModeId::Levelling];
+        if self.filter.is_some() {
+            m.push(ModeId::Filter);
+        }
+        m
+    }
+
+    pub fn filter(&self) -> Option<&Filter> {
+        self.filter.as_ref()
     }
 
     /// Apply a Cockpit command; returns what happened, for the event log.
     pub fn command(&mut self, command: Command) -> Vec<NavEvent> {
         match command {
             Command::NullStart => {
-                self.nuller.start();
-                vec![NavEvent::NullStarted]
-            }
-            Command::NullStop => match self.nuller.finish() {
-                Some(r) => {
-                    self.sensors.adopt_null(&r.means, STANDARD_GRAVITY_M_S2);
-                    vec![NavEvent::NullFinished {
-                        samples: r.samples,
-                        offsets: self.sensors.null_offsets(),
-                    }]
+                if let Some(f) = self.filter.as_mut() {
+                    f.rest_window_start();
                 }
-                None => vec![NavEvent::NullEmpty],
-            },
-            Command::NullToggle => self.command(if self.nuller.is_active() {
+                vec![self.front.null_start()]
+            }
+            Command::NullStop => vec![self.front.null_stop()],
+            Command::NullToggle => self.command(if self.front.null_toggle_is_stop() {
                 Command::NullStop
             } else {
                 Command::NullStart
             }),
             Command::Initialize => {
-                // The board stands still and level, y is north (seed §6.4).
-                self.world_from_body = UnitQuaternion::identity();
-                self.euler = EulerAngles::default();
-                self.euler_singular = false;
-                self.translation = Translation::default();
-                self.levelling.reset();
-                self.previous = None;
+                self.levelling.initialize();
                 self.initialized = true;
-                vec![NavEvent::Initialized {
-                    temp_ref_c: self.sensors.temp_ref_c(),
-                }]
+                let mut events = vec![NavEvent::Initialized {
+                    temp_ref_c: self.front.temp_ref_c(),
+                }];
+                if let Some(f) = self.filter.as_mut() {
+                    let mut fe = Vec::new();
+                    f.initialize(self.front.null_means(), &mut fe);
+                    events.extend(fe.into_iter().map(NavEvent::Filter));
+                }
+                events
             }
             Command::Feedback(on) => {
-                self.feedback_on = on;
+                self.levelling.set_feedback(on);
                 vec![NavEvent::Feedback(on)]
             }
-            Command::FeedbackToggle => self.command(Command::Feedback(!self.feedback_on)),
+            Command::FeedbackToggle => {
+                self.command(Command::Feedback(!self.levelling.feedback_on()))
+            }
         }
     }
 
-    /// Process one record; events (an Euler singularity) are appended to `events`.
+    /// Process one record; events (an Euler singularity, a rail) are appended to `events`.
     pub fn process(&mut self, reading: &Reading, events: &mut Vec<NavEvent>) -> NavState {
-        if let Reading::Ticks(raw) = reading {
-            self.watch_rails(raw, events);
-        }
-        if self.nuller.is_active() {
-            let channels = self.sensors.null_channels(reading);
-            self.nuller.add(&channels);
-        }
-        let imu = self.sensors.to_si(reading);
-        let dt_s = self
-            .previous
-            .map_or(0.0, |(_, _, t)| (imu.t_s - t).max(0.0));
-
-        let levelling = if self.feedback_on {
-            self.levelling
-                .update(&self.world_from_body, &imu.accel_body_m_s2, dt_s)
-        } else {
-            LevellingDiagnostics {
-                rate_offset_body_rad_s: self.levelling.rate_offset_body_rad_s(),
-                ..Default::default()
+        let imu = self.front.process(reading, events);
+        let levelling = self.levelling.process(&imu, events);
+        let filter = self.filter.as_mut().map(|f| {
+            f.process(&imu, &mut self.filter_events);
+            FilterState {
+                solution: f.solution(),
+                diagnostics: *f.diagnostics(),
+                initialized: f.is_initialized(),
             }
-        };
-        let rate_rad_s = imu.gyro_body_rad_s - levelling.rate_offset_body_rad_s
-            + levelling.correction_body_rad_s;
-        let rate0_rad_s = self.previous.map_or(rate_rad_s, |(w, _, _)| w);
-
-        match self.settings.mechanisation {
-            Mechanisation::Quaternion => {
-                self.world_from_body = strapdown::quaternion_step(
-                    &self.world_from_body,
-                    &rate0_rad_s,
-                    &rate_rad_s,
-                    dt_s,
-                );
-                self.euler = EulerAngles::from_quaternion(&self.world_from_body);
-            }
-            Mechanisation::Euler => {
-                // As the seed did: one rate per record, summed.
-                match strapdown::euler_step(&self.euler, &rate_rad_s, dt_s) {
-                    Some(next) => {
-                        self.euler = next;
-                        self.euler_singular = false;
-                    }
-                    None if !self.euler_singular => {
-                        self.euler_singular = true;
-                        events.push(NavEvent::EulerSingular {
-                            pitch_deg: self.euler.pitch_rad.to_degrees(),
-                        });
-                    }
-                    None => {}
-                }
-                self.world_from_body = self.euler.to_quaternion();
-            }
-        }
-
-        let accel_world_m_s2 =
-            strapdown::accel_world_m_s2(&self.world_from_body, &imu.accel_body_m_s2);
-        if self.initialized {
-            let accel0 = self.previous.map_or(accel_world_m_s2, |(_, a, _)| a);
-            self.translation.step(&accel0, &accel_world_m_s2, dt_s);
-        }
-        self.previous = Some((rate_rad_s, accel_world_m_s2, imu.t_s));
-
+        });
+        events.extend(self.filter_events.drain(..).map(NavEvent::Filter));
         NavState {
             imu,
-            world_from_body: self.world_from_body,
-            angles: self.euler,
-            velocity_world_m_s: self.translation.velocity_world_m_s,
-            position_world_m: self.translation.position_world_m,
-            levelling,
-            feedback_on: self.feedback_on,
-            nulling: self.nuller.is_active(),
+            nulling: self.front.nulling(),
             initialized: self.initialized,
-        }
-    }
-}
-
-impl Navigator {
-    /// Report each channel the first time it reads a rail: a clipped channel's SI value is
-    /// wrong from then on, and nothing else would say so.
-    fn watch_rails(&mut self, raw: &crate::sample::RawSample, events: &mut Vec<NavEvent>) {
-        for (k, &ticks) in raw.ticks.iter().enumerate() {
-            if (ticks == 0 || ticks >= self.max_ticks) && !self.at_rail_reported[k] {
-                self.at_rail_reported[k] = true;
-                events.push(NavEvent::AtRail {
-                    channel: CHANNELS[k].name(),
-                    ticks,
-                });
-            }
+            levelling,
+            filter,
+            cockpit: self.cockpit,
         }
     }
 }
@@ -271,6 +256,8 @@ impl Navigator {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::board::{BoardSpec, CHANNEL_COUNT};
+    use crate::consts::STANDARD_GRAVITY_M_S2;
 
     #[test]
     fn a_channel_at_a_rail_is_reported_once() {
@@ -337,8 +324,8 @@ mod tests {
             last = Some(nav.process(&raw(k), &mut events));
         }
         let s = last.unwrap();
-        assert!(s.world_from_body.angle() < 1e-12);
-        assert!(s.position_world_m.norm() < 1e-9);
+        assert!(s.levelling.solution.world_from_body.angle() < 1e-12);
+        assert!(s.levelling.solution.position_world_m.norm() < 1e-9);
         assert!(events.is_empty());
     }
 }

@@ -91,12 +91,17 @@ impl SensorModel {
     }
 
     /// Adopt null offsets from the means of [`Self::null_channels`], averaged while the board
-    /// stood still and level, so each channel then read its at-rest value (0, except +1 g on
-    /// az). The temperature is absolute and is not nulled; its mean becomes the reference
-    /// temperature.
-    pub fn adopt_null(&mut self, means: &[f64; CHANNEL_COUNT], gravity_m_s2: f64) {
+    /// stood still. `level_gravity_m_s2`: the board also stood level (the seed's procedure,
+    /// §6.4), so each accelerometer then read its at-rest value (0, except +1 g on az) and its
+    /// offset is the difference; `None`: the board lay as it happened to, so only the gyros
+    /// are nulled — an accelerometer offset taken from a tilted board would be the tilt, and
+    /// the filter finds the tilt from the same means instead. The temperature is absolute and
+    /// is not nulled; its mean becomes the reference temperature.
+    pub fn adopt_null(&mut self, means: &[f64; CHANNEL_COUNT], level_gravity_m_s2: Option<f64>) {
         if self.si_source {
-            self.si_accel_offset_m_s2 = Vector3::new(means[0], means[1], means[2] - gravity_m_s2);
+            if let Some(g) = level_gravity_m_s2 {
+                self.si_accel_offset_m_s2 = Vector3::new(means[0], means[1], means[2] - g);
+            }
             self.si_gyro_offset_rad_s = Vector3::new(means[3], means[4], means[5]);
             let t = means[Channel::Temp.index()];
             self.temp_ref_c = t.is_finite().then_some(t);
@@ -105,9 +110,10 @@ impl SensorModel {
         let mean_ticks = means;
         for ch in crate::board::CHANNELS {
             let i = ch.index();
-            self.zero_ticks[i] = match ch {
-                Channel::Temp => continue,
-                Channel::Az => mean_ticks[i] - gravity_m_s2 / self.si_per_tick[i],
+            self.zero_ticks[i] = match (ch, level_gravity_m_s2) {
+                (Channel::Temp, _) => continue,
+                (Channel::Ax | Channel::Ay | Channel::Az, None) => continue,
+                (Channel::Az, Some(g)) => mean_ticks[i] - g / self.si_per_tick[i],
                 _ => mean_ticks[i],
             };
         }
@@ -115,6 +121,24 @@ impl SensorModel {
             self.board
                 .ticks_to_si(Channel::Temp, mean_ticks[Channel::Temp.index()]),
         );
+    }
+
+    /// A null's channel means in the corrected SI units the records now have: the mean
+    /// specific force and rate of the rest window (without temperature compensation, which is
+    /// zero at the reference temperature the same window set).
+    pub fn corrected_means(&self, means: &[f64; CHANNEL_COUNT]) -> (Vector3<f64>, Vector3<f64>) {
+        if self.si_source {
+            (
+                Vector3::new(means[0], means[1], means[2]) - self.si_accel_offset_m_s2,
+                Vector3::new(means[3], means[4], means[5]) - self.si_gyro_offset_rad_s,
+            )
+        } else {
+            let si = |i: usize| (means[i] - self.zero_ticks[i]) * self.si_per_tick[i];
+            (
+                Vector3::new(si(0), si(1), si(2)),
+                Vector3::new(si(3), si(4), si(5)),
+            )
+        }
     }
 
     /// The null offsets in force.
@@ -195,7 +219,7 @@ mod tests {
             2049.0,
             2048.0,
         ];
-        model.adopt_null(&mean, STANDARD_GRAVITY_M_S2);
+        model.adopt_null(&mean, Some(STANDARD_GRAVITY_M_S2));
         let raw = Reading::Ticks(RawSample {
             seq: 0,
             t_s: 0.0,
@@ -221,7 +245,7 @@ mod tests {
             temp_c: None,
         });
         let means = model.null_channels(&at_rest);
-        model.adopt_null(&means, STANDARD_GRAVITY_M_S2);
+        model.adopt_null(&means, Some(STANDARD_GRAVITY_M_S2));
         let imu = model.to_si(&at_rest);
         assert!(
             (imu.accel_body_m_s2 - Vector3::new(0.0, 0.0, STANDARD_GRAVITY_M_S2)).norm() < 1e-12
@@ -230,5 +254,30 @@ mod tests {
         assert_eq!(imu.temp_c, None);
         assert_eq!(model.temp_ref_c(), None);
         assert!(matches!(model.null_offsets(), NullOffsets::Si { .. }));
+    }
+
+    #[test]
+    fn a_null_that_is_not_level_leaves_the_accelerometers_alone() {
+        // A board tilted by 30° about x, at rest: nulling its accelerometers would take the
+        // tilt for offsets; only the gyros are nulled.
+        let mut model = SensorModel::new(BoardSpec::seed_board());
+        let g = STANDARD_GRAVITY_M_S2;
+        let tilted = Vector3::new(0.0, 0.5 * g, 0.866 * g);
+        let at_rest = Reading::Si(SiSample {
+            seq: 0,
+            t_s: 0.0,
+            accel_body_m_s2: tilted,
+            gyro_body_rad_s: Vector3::new(0.01, 0.0, -0.02),
+            mag_body_ut: None,
+            temp_c: None,
+        });
+        let means = model.null_channels(&at_rest);
+        model.adopt_null(&means, None);
+        let imu = model.to_si(&at_rest);
+        assert_eq!(imu.accel_body_m_s2, tilted);
+        assert!(imu.gyro_body_rad_s.norm() < 1e-15);
+        let (f, w) = model.corrected_means(&means);
+        assert_eq!(f, tilted);
+        assert!(w.norm() < 1e-15);
     }
 }

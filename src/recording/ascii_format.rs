@@ -243,6 +243,8 @@ pub(super) fn parse_line(line: &str, kind: ReadingKind) -> Result<Line, String> 
                 position_world_m: f.vec3()?,
                 velocity_world_m_s: f.vec3()?,
                 temp_c: f.f64()?,
+                // The simulator's sensor biases are not part of the format.
+                sensor_bias: None,
             };
             Ok(Line::Truth { t_s, seq, truth })
         }

@@ -397,6 +397,8 @@ fn decode_sample(
             position_world_m: c.vec3()?,
             velocity_world_m_s: c.vec3()?,
             temp_c: c.f64()?,
+            // The simulator's sensor biases are not part of the format.
+            sensor_bias: None,
         })
     } else {
         None

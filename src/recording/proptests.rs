@@ -84,6 +84,7 @@ impl Words<'_> {
 
     fn truth(&mut self) -> Truth {
         Truth {
+            sensor_bias: None,
             world_from_body: UnitQuaternion::new_unchecked(Quaternion::new(
                 self.value(),
                 self.value(),

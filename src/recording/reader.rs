@@ -95,6 +95,9 @@ impl ReadDiagnostics {
     }
 }
 
+// One reader per file: the size difference costs nothing, boxing would cost an indirection
+// on every item.
+#[allow(clippy::large_enum_variant)]
 enum Inner {
     Binary(BinaryReader),
     Ascii(AsciiReader),

@@ -2,7 +2,8 @@
 //! the Cockpit (horizon and compass), the 3D attitude and the 3D trajectory on the left, the time series
 //! (navigation state, raw channels) and the event log on the right.
 
-use super::paths;
+use super::paths::{self, mode_path, truth_path};
+use crate::nav::ModeId;
 use rerun::blueprint::components::{PanelState, PlayState};
 use rerun::blueprint::{
     Blueprint, BlueprintPanel, Horizontal, SelectionPanel, Spatial2DView, Spatial3DView, Tabs,
@@ -27,8 +28,9 @@ impl RawChannels {
 }
 
 /// `truth`: whether the source knows the true state (a simulation): then the plots compare
-/// estimate and truth, else they show the estimate alone.
-pub fn default_blueprint(channels: RawChannels, truth: bool) -> Blueprint {
+/// estimate and truth, else they show the estimate alone. `modes`: the navigation modes that
+/// run; every plot of a quantity overlays them all.
+pub fn default_blueprint(channels: RawChannels, truth: bool, modes: &[ModeId]) -> Blueprint {
     let cockpit = Horizontal::new([
         Spatial2DView::new("Artificial horizon")
             .with_origin(paths::HORIZON)
@@ -55,23 +57,49 @@ pub fn default_blueprint(channels: RawChannels, truth: bool) -> Blueprint {
             .with_contents(contents.iter().map(|c| c.to_string()))
             .into()
     };
-    // Heading has its own plot: unwrapped, it can run to hundreds of degrees and would
-    // flatten bank and pitch on a shared axis.
+    // One plot per quantity, overlaying every mode (and the truth): what the filter buys over
+    // the levelling is the gap between two lines of one plot.
+    let overlay = |name: &str, leaf: &str, with_truth: bool| {
+        let mut contents: Vec<String> = modes.iter().map(|&m| mode_path(m, leaf)).collect();
+        if with_truth {
+            contents.push(truth_path(leaf));
+        }
+        TimeSeriesView::new(name).with_contents(contents).into()
+    };
+    // Heading has its own plot: unwrapped, it can run to hundreds of degrees.
     let vs_true = if truth { ": estimated vs true" } else { "" };
-    let nav = Tabs::new([
-        series(
-            &format!("Bank and pitch (°){vs_true}"),
-            &[paths::NAV_BANK, paths::NAV_PITCH],
-        ),
-        series(&format!("Heading (°){vs_true}"), &[paths::NAV_HEADING]),
-        series("Levelling", &["nav/levelling/**"]),
-    ]);
+    let mut nav_tabs = vec![
+        overlay(&format!("Bank (°){vs_true}"), paths::BANK, truth),
+        overlay(&format!("Pitch (°){vs_true}"), paths::PITCH, truth),
+        overlay(&format!("Heading (°){vs_true}"), paths::HEADING, truth),
+        overlay("Gyro bias (°/s)", paths::GYRO_BIAS, false),
+    ];
+    if modes.contains(&ModeId::Filter) {
+        nav_tabs.push(series(
+            "Accelerometer bias (m/s²)",
+            &["nav/filter/accel_bias_m_s2"],
+        ));
+        nav_tabs.push(series(
+            "Filter σ (attitude °, position m)",
+            &[
+                paths::NAV_FILTER_ATTITUDE_SIGMA,
+                paths::NAV_FILTER_POSITION_SIGMA,
+            ],
+        ));
+        nav_tabs.push(series(
+            "Aid sources: accepted / rejected, rest, disturbance",
+            &["nav/filter/aid/*/accepted", "nav/filter/state/**"],
+        ));
+        nav_tabs.push(series("Innovations", &["nav/filter/aid/*/innovation"]));
+    }
+    nav_tabs.push(series("Levelling", &["nav/levelling/**"]));
+    let nav = Tabs::new(nav_tabs);
     let mut state = Vec::new();
     if truth {
-        state.push(series("Position error (m)", &[paths::NAV_POSITION_ERROR]));
+        state.push(overlay("Position error (m)", paths::POSITION_ERROR, false));
     }
-    state.push(series("Position (m)", &[paths::NAV_POSITION]));
-    state.push(series("Velocity (m/s)", &[paths::NAV_VELOCITY]));
+    state.push(overlay("Position (m)", paths::POSITION, false));
+    state.push(overlay("Velocity (m/s)", paths::VELOCITY, false));
     state.push(series("Dropped records", &[paths::DROPPED]));
     let state = Tabs::new(state);
     let mut raw_tabs = Vec::new();

@@ -21,32 +21,61 @@ fn time_column(times_s: &mut Vec<f64>) -> TimeColumn {
 
 /// Scalar series of several entities sampled at the same times (the raw channels of one
 /// record, the navigation state of one frame): one time vector for all of them, `width`
-/// values per row for each.
+/// values per row for each. The entity list is fixed at creation ([`SeriesList`] for one
+/// built at run time, such as a mode's entities).
 pub struct SeriesGroup<const N: usize> {
-    entities: [(&'static str, usize); N],
-    times_s: Vec<f64>,
-    values: [Vec<f64>; N],
-    ever_pushed: bool,
+    list: SeriesList,
 }
 
 impl<const N: usize> SeriesGroup<N> {
     /// `entities`: each entity path with its number of values per row.
     pub fn new(entities: [(&'static str, usize); N]) -> Self {
         Self {
-            entities,
-            times_s: Vec::new(),
-            values: std::array::from_fn(|_| Vec::new()),
-            ever_pushed: false,
+            list: SeriesList::new(entities.iter().map(|&(e, w)| (e.to_string(), w)).collect()),
         }
     }
 
     /// Whether no row was ever pushed (the first one is about to be).
     pub fn is_new(&self) -> bool {
-        !self.ever_pushed
+        self.list.is_new()
     }
 
     /// One row for every entity, in the order given to `new`.
     pub fn push(&mut self, t_s: f64, rows: [&[f64]; N]) {
+        self.list.push(t_s, &rows);
+    }
+
+    pub fn flush(&mut self, rec: &RecordingStream) -> Result<()> {
+        self.list.flush(rec)
+    }
+}
+
+/// [`SeriesGroup`] with its entities named at run time.
+pub struct SeriesList {
+    entities: Vec<(String, usize)>,
+    times_s: Vec<f64>,
+    values: Vec<Vec<f64>>,
+    ever_pushed: bool,
+}
+
+impl SeriesList {
+    pub fn new(entities: Vec<(String, usize)>) -> Self {
+        let values = entities.iter().map(|_| Vec::new()).collect();
+        Self {
+            entities,
+            times_s: Vec::new(),
+            values,
+            ever_pushed: false,
+        }
+    }
+
+    pub fn is_new(&self) -> bool {
+        !self.ever_pushed
+    }
+
+    /// One row for every entity, in the order given to `new`.
+    pub fn push(&mut self, t_s: f64, rows: &[&[f64]]) {
+        debug_assert_eq!(rows.len(), self.entities.len());
         self.ever_pushed = true;
         self.times_s.push(t_s);
         for ((values, row), (_, width)) in self.values.iter_mut().zip(rows).zip(&self.entities) {
@@ -61,10 +90,10 @@ impl<const N: usize> SeriesGroup<N> {
         }
         let rows = self.times_s.len();
         let times = time_column(&mut self.times_s);
-        for (values, &(entity, width)) in self.values.iter_mut().zip(&self.entities) {
+        for (values, (entity, width)) in self.values.iter_mut().zip(&self.entities) {
             let scalars =
-                rerun::Scalars::new(values.drain(..)).columns(std::iter::repeat_n(width, rows))?;
-            rec.send_columns(entity, [times.clone()], scalars)?;
+                rerun::Scalars::new(values.drain(..)).columns(std::iter::repeat_n(*width, rows))?;
+            rec.send_columns(entity.as_str(), [times.clone()], scalars)?;
         }
         Ok(())
     }

@@ -14,9 +14,11 @@
 use super::attitude_view;
 use super::cockpit::{self, Layer};
 use super::columns::{LayerColumns, PoseColumns, SeriesGroup, flip_y};
+use super::mode_series::{NavSeries, mode_rgba};
 use super::paths;
 use crate::attitude::EulerAngles;
 use crate::board::{CHANNEL_COUNT, CHANNELS};
+use crate::nav::ModeId;
 use crate::output::{EventLevel, NavRecord};
 use anyhow::Result;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -45,7 +47,7 @@ impl Default for LoggerSettings {
 
 /// A path cut into finished segments plus a growing head.
 struct PathLog {
-    entity: &'static str,
+    entity: String,
     rgba: u32,
     /// Re-log the head every this many points (None: about twice a second of display frames).
     head_every: Option<usize>,
@@ -55,9 +57,9 @@ struct PathLog {
 }
 
 impl PathLog {
-    fn new(entity: &'static str, rgba: u32, head_every: Option<usize>) -> Self {
+    fn new(entity: impl Into<String>, rgba: u32, head_every: Option<usize>) -> Self {
         Self {
-            entity,
+            entity: entity.into(),
             rgba,
             head_every,
             segment: Vec::new(),
@@ -123,8 +125,8 @@ pub struct RerunLogger {
     raw_si: SeriesGroup<2>,
     raw_temp: SeriesGroup<1>,
     raw_mag: SeriesGroup<1>,
-    /// Navigation state, every display frame.
-    nav: SeriesGroup<9>,
+    /// Every mode's navigation state, the truth, the filter's diagnostics: every display frame.
+    nav: NavSeries,
     horizon_sky: LayerColumns,
     horizon_ground: LayerColumns,
     horizon_symbols: LayerColumns,
@@ -136,7 +138,8 @@ pub struct RerunLogger {
     attitude_board: PoseColumns,
     attitude_true_board: PoseColumns,
     buffered_since_s: Option<f64>,
-    path_estimated: PathLog,
+    /// Each mode's estimated path.
+    mode_paths: Vec<(ModeId, PathLog)>,
     path_true: PathLog,
     path_gps: PathLog,
     /// Whether the last GPS epoch had a fix (to log losing and regaining it).
@@ -148,19 +151,6 @@ pub struct RerunLogger {
     true_board_shown: bool,
     /// A Null has been seen (the estimate is hidden from then until Initialize).
     null_seen: bool,
-    /// Values per attitude row: estimate, and the truth where the source has it.
-    attitude_width: usize,
-    /// Headings of the plot, unwrapped (continuous through ±180°), deg: estimated, true.
-    heading_unwrapped_deg: [Option<f64>; 2],
-}
-
-/// `previous` moved by the shortest turn to `heading_deg`: a heading that keeps turning climbs
-/// past 360° (or below −360°) instead of jumping back by a full turn.
-fn unwrap_deg(previous: Option<f64>, heading_deg: f64) -> f64 {
-    match previous {
-        None => heading_deg,
-        Some(p) => p + (heading_deg - p + 180.0).rem_euclid(360.0) - 180.0,
-    }
 }
 
 /// Column flushes between two waits for the sink (see `flush_columns`).
@@ -172,12 +162,6 @@ const BOARD_HALF_SIZE_M: [f32; 3] = [0.08, 0.12, 0.02];
 const ESTIMATED_RGBA: u32 = 0xffa020ff;
 const TRUE_RGBA: u32 = 0x40d070ff;
 const GPS_RGBA: u32 = 0x40c0ffff;
-/// Attitude plot lines: [estimated, true] per angle.
-const BANK_RGBA: [u32; 2] = [0xff9020ff, 0xffd090ff];
-const PITCH_RGBA: [u32; 2] = [0x3080ffff, 0xa0c8ffff];
-const HEADING_RGBA: [u32; 2] = [0xd050e0ff, 0xf0b0f8ff];
-/// East, north, up, norm.
-const ENU_NORM_RGBA: [u32; 4] = [0xe05050ff, 0x40c060ff, 0x4090ffff, 0xe0e0e0ff];
 /// The attitude view's level reference: a quiet grey, so the boards stand out.
 const REFERENCE_RGBA: u32 = 0xa0a0a0ff;
 
@@ -227,6 +211,7 @@ impl RerunLogger {
         settings: LoggerSettings,
         description: &str,
         truth: bool,
+        modes: &[ModeId],
     ) -> Result<Self> {
         rec.log_static(paths::WORLD, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
         use cockpit::{DRAW_ORDER_FILL, DRAW_ORDER_FRAME, DRAW_ORDER_SYMBOLS};
@@ -284,40 +269,6 @@ impl RerunLogger {
         // arrives: a source without them leaves no empty entity behind.
         names(paths::RAW_ACCEL, &["ax", "ay", "az"])?;
         names(paths::RAW_GYRO, &["wx", "wy", "wz"])?;
-        // Each angle has its own hue, the truth a paler shade of it: bank and pitch share a
-        // plot, so "estimated"/"true" alone could not tell them apart.
-        for (entity, angle, [estimated, true_rgba]) in [
-            (paths::NAV_BANK, "bank", BANK_RGBA),
-            (paths::NAV_PITCH, "pitch", PITCH_RGBA),
-            (paths::NAV_HEADING, "heading", HEADING_RGBA),
-        ] {
-            let lines = if truth {
-                rerun::SeriesLines::new()
-                    .with_names([angle.to_string(), format!("{angle} (true)")])
-                    .with_colors([estimated, true_rgba])
-            } else {
-                rerun::SeriesLines::new()
-                    .with_names([angle])
-                    .with_colors([estimated])
-            };
-            rec.log_static(entity, &lines)?;
-        }
-        // East, north, up in fixed colours (the viewer's defaults gave east and up one blue).
-        let enu = |entity: &str, names: &[&str]| -> Result<()> {
-            rec.log_static(
-                entity,
-                &rerun::SeriesLines::new()
-                    .with_names(names.iter().copied())
-                    .with_colors(ENU_NORM_RGBA.iter().copied().take(names.len())),
-            )?;
-            Ok(())
-        };
-        enu(paths::NAV_VELOCITY, &["east", "north", "up"])?;
-        enu(paths::NAV_POSITION, &["east", "north", "up"])?;
-        enu(paths::NAV_POSITION_ERROR, &["east", "north", "up", "norm"])?;
-        names(paths::NAV_LEVELLING_CORRECTION, &["x", "y", "z"])?;
-        names(paths::NAV_LEVELLING_OFFSET, &["x", "y", "z"])?;
-        names(paths::NAV_LEVELLING_TILT, &["tilt error"])?;
         names(paths::DROPPED, &["dropped"])?;
 
         let fill_radius = cockpit::FILL_STRIP_RADIUS as f32;
@@ -338,9 +289,8 @@ impl RerunLogger {
             &rerun::TextLog::new(format!("source: {description}")),
         )?;
 
-        let attitude_width = if truth { 2 } else { 1 };
+        let nav = NavSeries::new(&rec, modes, truth)?;
         Ok(Self {
-            attitude_width,
             rec,
             settings,
             next_frame_s: 0.0,
@@ -348,17 +298,7 @@ impl RerunLogger {
             raw_si: SeriesGroup::new([(paths::RAW_ACCEL, 3), (paths::RAW_GYRO, 3)]),
             raw_temp: SeriesGroup::new([(paths::RAW_TEMP, 1)]),
             raw_mag: SeriesGroup::new([(paths::RAW_MAG, 3)]),
-            nav: SeriesGroup::new([
-                (paths::NAV_BANK, attitude_width),
-                (paths::NAV_PITCH, attitude_width),
-                (paths::NAV_HEADING, attitude_width),
-                (paths::NAV_VELOCITY, 3),
-                (paths::NAV_POSITION, 3),
-                (paths::NAV_POSITION_ERROR, 4),
-                (paths::NAV_LEVELLING_CORRECTION, 3),
-                (paths::NAV_LEVELLING_OFFSET, 3),
-                (paths::NAV_LEVELLING_TILT, 1),
-            ]),
+            nav,
             horizon_sky,
             horizon_ground,
             horizon_symbols,
@@ -369,7 +309,15 @@ impl RerunLogger {
             attitude_board: PoseColumns::new(paths::ATTITUDE_BOARD),
             attitude_true_board: PoseColumns::new(paths::ATTITUDE_TRUE_BOARD),
             buffered_since_s: None,
-            path_estimated: PathLog::new(paths::PATH_ESTIMATED, ESTIMATED_RGBA, None),
+            mode_paths: modes
+                .iter()
+                .map(|&m| {
+                    (
+                        m,
+                        PathLog::new(paths::mode_world_path(m), mode_rgba(m), None),
+                    )
+                })
+                .collect(),
             path_true: PathLog::new(paths::PATH_TRUE, TRUE_RGBA, None),
             path_gps: PathLog::new(paths::PATH_GPS, GPS_RGBA, Some(1)),
             gps_valid: None,
@@ -378,7 +326,6 @@ impl RerunLogger {
             flushes: 0,
             true_board_shown: false,
             null_seen: false,
-            heading_unwrapped_deg: [None; 2],
         })
     }
 
@@ -444,10 +391,12 @@ impl RerunLogger {
     fn display_frame(&mut self, r: &NavRecord) -> Result<()> {
         let t_s = r.reading.t_s();
         let s = &r.state;
+        // The Cockpit and the boards follow one mode; the plots show every mode.
+        let cockpit_solution = s.cockpit_solution();
 
-        let bank_deg = s.angles.bank_rad.to_degrees();
-        let pitch_deg = s.angles.pitch_rad.to_degrees();
-        let heading_deg = s.angles.compass_heading_deg();
+        let bank_deg = cockpit_solution.angles.bank_rad.to_degrees();
+        let pitch_deg = cockpit_solution.angles.pitch_rad.to_degrees();
+        let heading_deg = cockpit_solution.angles.compass_heading_deg();
         let fill = cockpit::horizon_fill(bank_deg, pitch_deg);
         self.horizon_sky.push(t_s, &fill.sky);
         self.horizon_ground.push(t_s, &fill.ground);
@@ -463,10 +412,11 @@ impl RerunLogger {
         );
         self.compass_card.push(t_s, [0.0; 3], xyzw(&card));
 
-        let p = s.position_world_m;
-        self.board.push(t_s, f32x3(&p), xyzw(&s.world_from_body));
+        let p = cockpit_solution.position_world_m;
+        self.board
+            .push(t_s, f32x3(&p), xyzw(&cockpit_solution.world_from_body));
         self.attitude_board
-            .push(t_s, [0.0; 3], xyzw(&s.world_from_body));
+            .push(t_s, [0.0; 3], xyzw(&cockpit_solution.world_from_body));
         let origin = self.truth_origin_m.unwrap_or_default();
         let truth_position = r.truth.map(|t| t.position_world_m - origin);
         if let (Some(t), Some(tp)) = (r.truth, truth_position) {
@@ -491,15 +441,17 @@ impl RerunLogger {
         }
         if s.initialized {
             self.rec.set_duration_secs(paths::TIMELINE, t_s);
-            self.path_estimated
-                .push(&self.rec, t_s, f32x3(&p), &self.settings)?;
+            for (mode, path) in &mut self.mode_paths {
+                if let Some(sol) = s.solution(*mode) {
+                    path.push(&self.rec, t_s, f32x3(&sol.position_world_m), &self.settings)?;
+                }
+            }
             if let Some(tp) = truth_position {
                 self.path_true
                     .push(&self.rec, t_s, f32x3(&tp), &self.settings)?;
             }
         }
 
-        let deg = |v: Vector3<f64>| [v.x.to_degrees(), v.y.to_degrees(), v.z.to_degrees()];
         let truth_angles = r
             .truth
             .map(|t| EulerAngles::from_quaternion(&t.world_from_body));
@@ -509,41 +461,8 @@ impl RerunLogger {
         // recording without commands) is plotted as it comes.
         self.null_seen |= s.nulling;
         let hidden = s.nulling || (self.null_seen && !s.initialized);
-        let estimate = |v: f64| if hidden { f64::NAN } else { v };
-        let pair = |est: f64, truth: Option<f64>| [estimate(est), truth.unwrap_or(f64::NAN)];
-        let state_m = |v: &Vector3<f64>| [estimate(v.x), estimate(v.y), estimate(v.z)];
-        let w = self.attitude_width;
-        let [est, tru] = &mut self.heading_unwrapped_deg;
-        let heading_est_deg = unwrap_deg(*est, s.angles.heading_rad.to_degrees());
-        *est = Some(heading_est_deg);
-        let heading_true_deg = truth_angles.map(|a| {
-            let h = unwrap_deg(*tru, a.heading_rad.to_degrees());
-            *tru = Some(h);
-            h
-        });
-        let position_error = match (truth_position, s.initialized) {
-            (Some(tp), true) => {
-                let e = p - tp;
-                [e.x, e.y, e.z, e.norm()]
-            }
-            _ => [f64::NAN; 4],
-        };
-        self.nav.push(
-            t_s,
-            [
-                &pair(bank_deg, truth_angles.map(|a| a.bank_rad.to_degrees()))[..w],
-                &pair(pitch_deg, truth_angles.map(|a| a.pitch_rad.to_degrees()))[..w],
-                // Unwrapped heading in the plot: a board turning about north or south would
-                // otherwise jump by 360°. The compass shows 000–359°.
-                &pair(heading_est_deg, heading_true_deg)[..w],
-                &state_m(&s.velocity_world_m_s),
-                &state_m(&s.position_world_m),
-                &position_error,
-                &deg(s.levelling.correction_body_rad_s),
-                &deg(s.levelling.rate_offset_body_rad_s),
-                &[s.levelling.tilt_error_rad.to_degrees()],
-            ],
-        );
+        let truth = truth_angles.as_ref().zip(truth_position);
+        self.nav.push(t_s, s, truth, hidden);
         Ok(())
     }
 
@@ -663,7 +582,9 @@ impl RerunLogger {
     /// the stream is dropped).
     pub fn finish(mut self) -> Result<()> {
         self.flush_columns()?;
-        self.path_estimated.finish(&self.rec)?;
+        for (_, path) in &mut self.mode_paths {
+            path.finish(&self.rec)?;
+        }
         self.path_true.finish(&self.rec)?;
         self.path_gps.finish(&self.rec)?;
         self.rec.flush_blocking()?;

@@ -4,7 +4,7 @@
 //! - [`attitude_view`]: the 3D attitude view's fixed geometry (board model, level reference);
 //! - [`paths`]: the recording's entity paths;
 //! - [`blueprint`]: the default layout stored in the recording;
-//! - [`logger`]: navigation records → Rerun entities;
+//! - [`logger`]: navigation records → Rerun entities; [`mode_series`]: each mode's series;
 //! - [`sink`]: where the recording goes (viewer, file, memory).
 
 pub mod attitude_view;
@@ -12,5 +12,6 @@ pub mod blueprint;
 pub mod cockpit;
 pub mod columns;
 pub mod logger;
+pub mod mode_series;
 pub mod paths;
 pub mod sink;

@@ -34,7 +34,6 @@ pub const BOARD: &str = "world/board";
 pub const BOARD_BOX: &str = "world/board/box";
 pub const TRUE_BOARD: &str = "world/true_board";
 pub const TRUE_BOARD_BOX: &str = "world/true_board/box";
-pub const PATH_ESTIMATED: &str = "world/path/estimated";
 pub const PATH_TRUE: &str = "world/path/true";
 pub const PATH_GPS: &str = "world/path/gps";
 pub const GPS_FIX: &str = "world/gps";
@@ -46,15 +45,45 @@ pub const RAW_GYRO: &str = "raw/gyro_rad_s";
 pub const RAW_TEMP: &str = "raw/temp_c";
 pub const RAW_MAG: &str = "raw/mag_ut";
 
-pub const NAV_BANK: &str = "nav/attitude/bank_deg";
-pub const NAV_PITCH: &str = "nav/attitude/pitch_deg";
-pub const NAV_HEADING: &str = "nav/attitude/heading_deg";
-pub const NAV_VELOCITY: &str = "nav/velocity_m_s";
-pub const NAV_POSITION: &str = "nav/position_m";
-pub const NAV_POSITION_ERROR: &str = "nav/position_error_m";
+/// Per-mode series live under `nav/<mode>/…` and the truth under `nav/truth/…`, with the
+/// same leaf names: `mode_path(ModeId::Filter, BANK)` is `nav/filter/attitude/bank_deg`.
+pub const BANK: &str = "attitude/bank_deg";
+pub const PITCH: &str = "attitude/pitch_deg";
+pub const HEADING: &str = "attitude/heading_deg";
+pub const VELOCITY: &str = "velocity_m_s";
+pub const POSITION: &str = "position_m";
+pub const POSITION_ERROR: &str = "position_error_m";
+pub const GYRO_BIAS: &str = "gyro_bias_deg_s";
+pub const ACCEL_BIAS: &str = "accel_bias_m_s2";
+pub const TRUTH: &str = "nav/truth";
 pub const NAV_LEVELLING_CORRECTION: &str = "nav/levelling/correction_deg_s";
-pub const NAV_LEVELLING_OFFSET: &str = "nav/levelling/rate_offset_deg_s";
 pub const NAV_LEVELLING_TILT: &str = "nav/levelling/tilt_error_deg";
+/// The filter's 1 σ of the attitude error (tilt east, tilt north, heading), deg.
+pub const NAV_FILTER_ATTITUDE_SIGMA: &str = "nav/filter/attitude_sigma_deg";
+/// The filter's 1 σ of position (east, north, up), m.
+pub const NAV_FILTER_POSITION_SIGMA: &str = "nav/filter/position_sigma_m";
+/// Rest detector (1 still, 0 moving) and magnetic disturbance (1 disturbed) on the timeline.
+pub const NAV_FILTER_AT_REST: &str = "nav/filter/state/at_rest";
+pub const NAV_FILTER_MAG_DISTURBED: &str = "nav/filter/state/mag_disturbed";
+pub const NAV_FILTER_SENSOR_FAULT: &str = "nav/filter/state/sensor_fault";
+/// Aid sources: `nav/filter/aid/<kind>/{innovation,test_ratio,accepted}`.
+pub const NAV_FILTER_AID: &str = "nav/filter/aid";
+
+/// `nav/<mode>/<leaf>`.
+pub fn mode_path(mode: crate::nav::ModeId, leaf: &str) -> String {
+    format!("nav/{}/{leaf}", mode.name())
+}
+
+/// `nav/truth/<leaf>`.
+pub fn truth_path(leaf: &str) -> String {
+    format!("{TRUTH}/{leaf}")
+}
+
+/// `world/<mode>/path`: a mode's estimated path in the 3D view.
+pub fn mode_world_path(mode: crate::nav::ModeId) -> String {
+    format!("world/{}/path", mode.name())
+}
+
 pub const DROPPED: &str = "diagnostics/dropped_records";
 
 pub const EVENTS: &str = "events";

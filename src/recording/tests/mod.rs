@@ -69,6 +69,7 @@ pub(super) fn ticks_sample(seq: u64, t_s: f64, ticks: [u16; 7]) -> SourceItem {
 
 pub(super) fn truth(x: f64) -> Truth {
     Truth {
+        sensor_bias: None,
         world_from_body: UnitQuaternion::new_unchecked(Quaternion::new(0.1 + 0.2, -0.0, 1e-300, x)),
         position_world_m: Vector3::new(x, -x, 5e-324),
         velocity_world_m_s: Vector3::new(f64::MAX, f64::MIN, 1.0 / 3.0),

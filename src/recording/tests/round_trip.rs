@@ -101,6 +101,7 @@ fn the_ascii_form_reads_as_documented() {
                 ticks: [1; 7],
             }),
             truth: Some(Truth {
+                sensor_bias: None,
                 world_from_body: UnitQuaternion::identity(),
                 position_world_m: Vector3::zeros(),
                 velocity_world_m_s: Vector3::new(0.5, 0.0, 0.0),

@@ -87,6 +87,7 @@ pub fn kinematics_at(scenario: &Scenario, t_s: f64, temp_c: f64) -> Kinematics {
             position_world_m: p,
             velocity_world_m_s,
             temp_c,
+            sensor_bias: None,
         },
         body_rate_rad_s,
         specific_force_body_m_s2,
@@ -205,9 +206,18 @@ impl SimBoard {
             .analog
             .sample(&inputs_si, &bias_si, &self.errors, &mut self.rng);
         let ticks = CHANNELS.map(|ch| self.board.si_to_ticks(ch, sensed[ch.index()]));
+        let bias =
+            |ch: Channel| self.errors.channels[ch.index()].zero_offset_si + bias_si[ch.index()];
+        let truth = Truth {
+            sensor_bias: Some(crate::sample::SensorBias {
+                accel_m_s2: Vector3::new(bias(Channel::Ax), bias(Channel::Ay), bias(Channel::Az)),
+                gyro_rad_s: Vector3::new(bias(Channel::Wx), bias(Channel::Wy), bias(Channel::Wz)),
+            }),
+            ..k.truth
+        };
         SourceItem::Sample {
             reading: Reading::Ticks(RawSample { seq, t_s, ticks }),
-            truth: Some(k.truth),
+            truth: Some(truth),
         }
     }
 }

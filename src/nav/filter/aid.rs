@@ -1,0 +1,125 @@
+//! Aid-source records: what each aiding measurement of the filter saw and what the filter
+//! made of it (observation, innovation, its variance, the χ² test ratio, accepted or why
+//! not). One record per aid source and filter epoch; the visualiser logs them and the tests
+//! read them (DESIGN.md: "every aiding measurement produces an innovation record").
+
+/// The filter's aid sources.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AidKind {
+    /// The accelerometers' specific force as the plumb line (tilt and accelerometer bias).
+    Gravity,
+    /// The magnetometer's horizontal field as north (heading).
+    MagHeading,
+    /// Zero velocity while the rest detector finds the board still.
+    ZeroVelocity,
+    /// Zero angular rate while still: the gyros then read their bias.
+    ZeroRate,
+}
+
+impl AidKind {
+    pub const ALL: [AidKind; 4] = [
+        AidKind::Gravity,
+        AidKind::MagHeading,
+        AidKind::ZeroVelocity,
+        AidKind::ZeroRate,
+    ];
+
+    /// Name in entity paths and the export.
+    pub fn name(self) -> &'static str {
+        match self {
+            AidKind::Gravity => "gravity",
+            AidKind::MagHeading => "mag_heading",
+            AidKind::ZeroVelocity => "zero_velocity",
+            AidKind::ZeroRate => "zero_rate",
+        }
+    }
+
+    /// Index into per-kind arrays.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// What became of a measurement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AidStatus {
+    /// Not measured this epoch (no magnetometer, the board not at rest, …).
+    #[default]
+    Idle,
+    Accepted,
+    /// The board accelerates: the specific force is not the plumb line.
+    RejectedAcceleration,
+    /// The magnetic field differs from the reference in norm or dip.
+    RejectedDisturbance,
+    /// The state was re-established from the measurement, not updated (a velocity lost in
+    /// a long unaided stretch, set to zero at the next rest).
+    Reset,
+    /// The innovation failed the χ² gate.
+    RejectedGate,
+    /// A sensor read at its range (saturated) or stopped changing (stuck) in this epoch.
+    RejectedSensorFault,
+}
+
+impl AidStatus {
+    pub fn is_rejected(self) -> bool {
+        !matches!(
+            self,
+            AidStatus::Idle | AidStatus::Accepted | AidStatus::Reset
+        )
+    }
+
+    /// Timeline value: 1 accepted, 0 rejected, NaN idle (a gap in the plot).
+    pub fn as_plot_value(self) -> f64 {
+        match self {
+            AidStatus::Idle => f64::NAN,
+            AidStatus::Accepted | AidStatus::Reset => 1.0,
+            _ => 0.0,
+        }
+    }
+
+    pub fn describe(self) -> &'static str {
+        match self {
+            AidStatus::Idle => "idle",
+            AidStatus::Accepted => "accepted",
+            AidStatus::Reset => "reset",
+            AidStatus::RejectedAcceleration => "rejected: accelerating",
+            AidStatus::RejectedDisturbance => "rejected: magnetic disturbance",
+            AidStatus::RejectedGate => "rejected: innovation gate",
+            AidStatus::RejectedSensorFault => "rejected: sensor saturated or stuck",
+        }
+    }
+}
+
+/// One aiding measurement (up to three components; unused ones are NaN).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AidRecord {
+    pub kind: AidKind,
+    /// Sensor time of the epoch, s.
+    pub t_s: f64,
+    pub observation: [f64; 3],
+    pub innovation: [f64; 3],
+    /// Innovation variance (the diagonal of S = HPHᵀ + R).
+    pub variance: [f64; 3],
+    /// Normalised innovation squared yᵀS⁻¹y.
+    pub test_ratio: f64,
+    pub status: AidStatus,
+}
+
+impl AidRecord {
+    pub fn idle(kind: AidKind, t_s: f64) -> Self {
+        Self {
+            kind,
+            t_s,
+            observation: [f64::NAN; 3],
+            innovation: [f64::NAN; 3],
+            variance: [f64::NAN; 3],
+            test_ratio: f64::NAN,
+            status: AidStatus::Idle,
+        }
+    }
+}
+
+/// χ² quantiles at 99.9 % for 1, 2 and 3 degrees of freedom: the innovation gate. A filter
+/// whose covariance tells the truth rejects one good measurement in a thousand; a gross error
+/// (a knock, a magnet) lies far beyond.
+pub const CHI2_GATE_999: [f64; 3] = [10.83, 13.82, 16.27];

@@ -1,0 +1,308 @@
+//! The error-state Kalman filter's maths, pure: the 15 error states, their covariance, the
+//! linearised error dynamics, and the measurement update in Joseph form.
+//!
+//! Follows the indirect (error-state) formulation of the strapdown INS literature — J. Solà,
+//! "Quaternion kinematics for the error-state Kalman filter" (2017), §5–7, and the
+//! navigation-frame φ-angle form of Groves, *Principles of GNSS, Inertial, and Multisensor
+//! Integrated Navigation Systems* (2nd ed.), §14.2 — reduced to the seed's world: a flat,
+//! non-rotating local-level frame (ENU), constant gravity (seed §6.1). The attitude error is
+//! a small rotation in the **world** frame, `world_from_body_true = Exp(δθ) ⊗ world_from_body`,
+//! so its third component is exactly the heading error and its first two the tilt — a gravity
+//! or magnetometer update then touches the angles it can see and nothing else.
+//!
+//! Error dynamics (f̂ the bias-corrected specific force, C = world_from_body):
+//! ```text
+//! δθ' = −C δb_g − C n_g          δv' = −[C f̂]× δθ − C δb_a − C n_a
+//! δp' = δv                       δb_g' = −δb_g/τ_g + n_bg      δb_a' = −δb_a/τ_a + n_ba
+//! ```
+//! The biases are first-order Gauss–Markov processes: a bias instability σ over a correlation
+//! time τ is a driving noise of 2σ²/τ (Groves §14.2.6), which keeps the bias estimate able to
+//! follow a wandering bias instead of freezing as a random constant would.
+
+use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
+
+/// Number of error states.
+pub const N: usize = 15;
+/// Attitude error (world frame: tilt about east, tilt about north, heading about up), rad.
+pub const ATT: usize = 0;
+/// Velocity error (world ENU), m/s.
+pub const VEL: usize = 3;
+/// Position error (world ENU), m.
+pub const POS: usize = 6;
+/// Gyro bias error (body frame), rad/s.
+pub const BG: usize = 9;
+/// Accelerometer bias error (body frame), m/s².
+pub const BA: usize = 12;
+
+pub type Cov = SMatrix<f64, N, N>;
+pub type ErrorVector = SVector<f64, N>;
+
+/// Skew-symmetric matrix: `skew(a) * b == a × b`.
+pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+/// Continuous-time noise figures of the error dynamics (spectral densities).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProcessNoise {
+    /// Gyro white noise (angle random walk), rad/s/√Hz.
+    pub gyro_rad_s_rt_hz: f64,
+    /// Accelerometer white noise (velocity random walk), m/s²/√Hz.
+    pub accel_m_s2_rt_hz: f64,
+    /// Gyro bias instability (1 σ of the Gauss–Markov bias), rad/s, and its correlation time, s.
+    pub gyro_bias_rad_s: f64,
+    pub gyro_bias_tau_s: f64,
+    /// Accelerometer bias instability, m/s², and its correlation time, s.
+    pub accel_bias_m_s2: f64,
+    pub accel_bias_tau_s: f64,
+}
+
+/// What the error dynamics of one propagation interval depend on.
+#[derive(Debug, Clone, Copy)]
+pub struct Interval {
+    pub world_from_body: UnitQuaternion<f64>,
+    /// Mean bias-corrected specific force over the interval, in the world frame, m/s².
+    pub specific_force_world_m_s2: Vector3<f64>,
+    pub dt_s: f64,
+}
+
+/// The transition matrix Φ ≈ I + F·dt of one interval (first order: the interval is at most a
+/// few tens of milliseconds, where the second-order term is below 10⁻³ of the first for the
+/// rates and accelerations a hand or a car makes).
+pub fn transition(iv: &Interval, noise: &ProcessNoise) -> Cov {
+    let c = iv.world_from_body.to_rotation_matrix().into_inner();
+    let dt = iv.dt_s;
+    let mut phi = Cov::identity();
+    phi.fixed_view_mut::<3, 3>(ATT, BG).copy_from(&(-c * dt));
+    phi.fixed_view_mut::<3, 3>(VEL, ATT)
+        .copy_from(&(-skew(&iv.specific_force_world_m_s2) * dt));
+    phi.fixed_view_mut::<3, 3>(VEL, BA).copy_from(&(-c * dt));
+    phi.fixed_view_mut::<3, 3>(POS, VEL)
+        .copy_from(&(Matrix3::identity() * dt));
+    for (start, tau) in [(BG, noise.gyro_bias_tau_s), (BA, noise.accel_bias_tau_s)] {
+        let decay = (-dt / tau).exp();
+        phi.fixed_view_mut::<3, 3>(start, start)
+            .copy_from(&(Matrix3::identity() * decay));
+    }
+    phi
+}
+
+/// The discrete process noise of one interval: diagonal in the body-frame noises, which are
+/// isotropic, so rotating them to the world frame leaves them diagonal (C·σ²I·Cᵀ = σ²I).
+pub fn process_noise(iv: &Interval, noise: &ProcessNoise) -> SVector<f64, N> {
+    let dt = iv.dt_s;
+    let mut q = SVector::<f64, N>::zeros();
+    let gm = |sigma: f64, tau: f64| sigma * sigma * (1.0 - (-2.0 * dt / tau).exp());
+    for k in 0..3 {
+        q[ATT + k] = noise.gyro_rad_s_rt_hz.powi(2) * dt;
+        q[VEL + k] = noise.accel_m_s2_rt_hz.powi(2) * dt;
+        q[BG + k] = gm(noise.gyro_bias_rad_s, noise.gyro_bias_tau_s);
+        q[BA + k] = gm(noise.accel_bias_m_s2, noise.accel_bias_tau_s);
+    }
+    q
+}
+
+/// P ← Φ P Φᵀ + Q, exploiting Φ's sparsity: Φ = I + E with E non-zero only in five 3×3
+/// blocks, so Φ P Φᵀ = P + E P + (E P)ᵀ + E P Eᵀ with E P costing five block products.
+pub fn propagate(p: &mut Cov, iv: &Interval, noise: &ProcessNoise) {
+    let phi = transition(iv, noise);
+    let mut e = phi;
+    for k in 0..N {
+        e[(k, k)] -= 1.0;
+    }
+    let ep = e * *p;
+    let epet = ep * e.transpose();
+    *p += ep + ep.transpose() + epet;
+    *p += Cov::from_diagonal(&process_noise(iv, noise));
+    symmetrise(p);
+}
+
+pub fn symmetrise(p: &mut Cov) {
+    let t = p.transpose();
+    *p = (*p + t) * 0.5;
+}
+
+/// The outcome of one measurement update before it is applied.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Innovation<const M: usize> {
+    pub innovation: SVector<f64, M>,
+    /// Innovation covariance S = H P Hᵀ + R (its diagonal is logged).
+    pub variance: SVector<f64, M>,
+    /// Normalised innovation squared yᵀ S⁻¹ y: χ² with M degrees of freedom when the filter's
+    /// covariance tells the truth.
+    pub test_ratio: f64,
+}
+
+/// Innovation statistics of `y` under `h` and `r` (no state change).
+pub fn innovation<const M: usize>(
+    p: &Cov,
+    h: &SMatrix<f64, M, N>,
+    r: &SMatrix<f64, M, M>,
+    y: &SVector<f64, M>,
+) -> Option<(Innovation<M>, SMatrix<f64, M, M>)> {
+    let s = h * p * h.transpose() + r;
+    let s_inv = s.try_inverse()?;
+    let test_ratio = (y.transpose() * s_inv * y)[(0, 0)];
+    test_ratio.is_finite().then_some((
+        Innovation {
+            innovation: *y,
+            variance: s.diagonal(),
+            test_ratio,
+        },
+        s_inv,
+    ))
+}
+
+/// Kalman update in Joseph form, P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ, which stays symmetric and
+/// positive definite under round-off where the short form (I − KH) P does not. Returns the
+/// error-state estimate δx = K y to inject.
+pub fn update<const M: usize>(
+    p: &mut Cov,
+    h: &SMatrix<f64, M, N>,
+    r: &SMatrix<f64, M, M>,
+    y: &SVector<f64, M>,
+    s_inv: &SMatrix<f64, M, M>,
+) -> ErrorVector {
+    let pht = *p * h.transpose();
+    let k = pht * s_inv;
+    let ikh = Cov::identity() - k * h;
+    *p = ikh * *p * ikh.transpose() + k * r * k.transpose();
+    symmetrise(p);
+    k * y
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn noise() -> ProcessNoise {
+        ProcessNoise {
+            gyro_rad_s_rt_hz: 1e-3,
+            accel_m_s2_rt_hz: 1e-2,
+            gyro_bias_rad_s: 1e-3,
+            gyro_bias_tau_s: 100.0,
+            accel_bias_m_s2: 1e-2,
+            accel_bias_tau_s: 100.0,
+        }
+    }
+
+    #[test]
+    fn skew_is_the_cross_product() {
+        let a = Vector3::new(0.3, -1.2, 2.0);
+        let b = Vector3::new(-0.7, 0.4, 1.1);
+        assert!((skew(&a) * b - a.cross(&b)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn sparse_propagation_equals_the_dense_product() {
+        let iv = Interval {
+            world_from_body: UnitQuaternion::from_euler_angles(0.3, -0.5, 1.2),
+            specific_force_world_m_s2: Vector3::new(0.5, -1.0, 9.9),
+            dt_s: 0.02,
+        };
+        // A random-looking symmetric positive definite P.
+        let a = Cov::from_fn(|i, j| {
+            ((i * 7 + j * 13) % 11) as f64 * 0.01 + if i == j { 1.0 } else { 0.0 }
+        });
+        let p0 = a * a.transpose();
+        let mut p = p0;
+        propagate(&mut p, &iv, &noise());
+        let phi = transition(&iv, &noise());
+        let dense = phi * p0 * phi.transpose() + Cov::from_diagonal(&process_noise(&iv, &noise()));
+        assert!(
+            (p - dense).norm() < 1e-12 * dense.norm(),
+            "{}",
+            (p - dense).norm()
+        );
+    }
+
+    /// The linearised dynamics against numerical differentiation of the nominal mechanisation:
+    /// perturb the true state by δx, integrate truth and estimate over a short interval with
+    /// the same measurements, and compare the error that results with Φ δx.
+    #[test]
+    fn error_dynamics_match_numerical_differentiation() {
+        let q = UnitQuaternion::from_euler_angles(0.4, -0.3, 2.0);
+        let f_body = Vector3::new(1.0, -2.0, 9.5);
+        let w_body = Vector3::new(0.2, 0.5, -0.3);
+        let dt = 1e-3;
+        let g = Vector3::new(0.0, 0.0, -9.80665);
+        // One Euler step of the nominal mechanisation with biases removed.
+        let step = |q: UnitQuaternion<f64>,
+                    v: Vector3<f64>,
+                    p: Vector3<f64>,
+                    bg: Vector3<f64>,
+                    ba: Vector3<f64>| {
+            let q1 = q * UnitQuaternion::from_scaled_axis((w_body - bg) * dt);
+            let a = q * (f_body - ba) + g;
+            (q1, v + a * dt, p + v * dt)
+        };
+        let iv = Interval {
+            world_from_body: q,
+            specific_force_world_m_s2: q * f_body,
+            dt_s: dt,
+        };
+        let phi = transition(&iv, &noise());
+        let eps = 1e-6;
+        for k in 0..N {
+            let mut dx = ErrorVector::zeros();
+            dx[k] = eps;
+            let att = Vector3::new(dx[ATT], dx[ATT + 1], dx[ATT + 2]);
+            let dv = Vector3::new(dx[VEL], dx[VEL + 1], dx[VEL + 2]);
+            let dp = Vector3::new(dx[POS], dx[POS + 1], dx[POS + 2]);
+            let dbg = Vector3::new(dx[BG], dx[BG + 1], dx[BG + 2]);
+            let dba = Vector3::new(dx[BA], dx[BA + 1], dx[BA + 2]);
+            let (qe, ve, pe) = step(
+                q,
+                Vector3::zeros(),
+                Vector3::zeros(),
+                Vector3::zeros(),
+                Vector3::zeros(),
+            );
+            // The truth: the estimate perturbed by δx; its biases are the estimate's plus δb.
+            let qt0 = UnitQuaternion::from_scaled_axis(att) * q;
+            let (qt, vt, pt) = step(qt0, dv, dp, dbg, dba);
+            let att_err = (qt * qe.inverse()).scaled_axis();
+            let mut err = ErrorVector::zeros();
+            err.fixed_rows_mut::<3>(ATT).copy_from(&att_err);
+            err.fixed_rows_mut::<3>(VEL).copy_from(&(vt - ve));
+            err.fixed_rows_mut::<3>(POS).copy_from(&(pt - pe));
+            // Bias errors evolve by the Gauss–Markov decay alone.
+            let decay_g = (-dt / noise().gyro_bias_tau_s).exp();
+            let decay_a = (-dt / noise().accel_bias_tau_s).exp();
+            err.fixed_rows_mut::<3>(BG).copy_from(&(dbg * decay_g));
+            err.fixed_rows_mut::<3>(BA).copy_from(&(dba * decay_a));
+            let predicted = phi.column(k) * eps;
+            assert!(
+                (err - predicted).norm() < 1e-3 * eps,
+                "state {k}: numerical {err:?} vs Φ {predicted:?}"
+            );
+        }
+    }
+
+    /// A static, linear case: a constant scalar observed directly with white noise. The Kalman
+    /// filter's variance after n updates is the closed form 1 / (1/P0 + n/R), and its estimate
+    /// the precision-weighted mean.
+    #[test]
+    fn repeated_direct_updates_match_the_closed_form() {
+        let mut p = Cov::identity() * 4.0;
+        let mut h = SMatrix::<f64, 1, N>::zeros();
+        h[(0, BG)] = 1.0;
+        let r = SMatrix::<f64, 1, 1>::new(0.25);
+        let mut x = 0.0;
+        let zs = [0.9, 1.1, 1.05, 0.95, 1.2, 0.8, 1.0, 1.02];
+        for z in zs {
+            let y = SVector::<f64, 1>::new(z - x);
+            let (_, s_inv) = innovation(&p, &h, &r, &y).unwrap();
+            let dx = update(&mut p, &h, &r, &y, &s_inv);
+            x += dx[BG];
+        }
+        let n = zs.len() as f64;
+        let p_closed = 1.0 / (1.0 / 4.0 + n / 0.25);
+        let x_closed = (zs.iter().sum::<f64>() / 0.25) * p_closed;
+        assert!((p[(BG, BG)] - p_closed).abs() < 1e-12);
+        assert!((x - x_closed).abs() < 1e-12);
+        // The other states are untouched and P stays symmetric.
+        assert_eq!(p[(ATT, ATT)], 4.0);
+        assert_eq!(p, p.transpose());
+    }
+}

@@ -1,0 +1,958 @@
+//! The error-state Kalman filter as a navigation mode: the quaternion strapdown of
+//! `nav::strapdown` carries the nominal state at every sample; the 15-state error filter of
+//! [`eskf`] keeps its covariance and corrects it from the aid sources — gravity as the plumb
+//! line, the magnetometer as a compass, and zero velocity and zero rate at rest — each update
+//! injected into the nominal state and the error reset (Solà 2017, §6–7). What the thesis
+//! asked for in its outlook (SEED.md §7.2.4, §8–9: a Kalman filter, a compass, more
+//! feedback) in place of its constant-rate levelling.
+//!
+//! Per sample: the nominal state advances, and the sample is summed into the current epoch.
+//! Per epoch (`epoch_hz`, 50 Hz): the covariance is propagated over the epoch's interval with
+//! its mean specific force, then each aid source is tried in turn on the epoch's means (the
+//! mean is also the low-pass the plumb line wants: the sensor noise of one sample is ten
+//! times the tilt the filter resolves).
+//!
+//! Start (Initialize): roll and pitch from the mean specific force of the rest before it
+//! (nothing is assumed level — a tilted board stays tilted, its accelerometer offsets are not
+//! touched), heading from the magnetometer or declared (the seed's "long axis is north"),
+//! position and velocity zero.
+
+pub mod aid;
+pub mod eskf;
+pub mod mag;
+pub mod rest;
+pub mod settings;
+
+use crate::consts::STANDARD_GRAVITY_M_S2;
+use crate::nav::solution::{Sigma, Solution};
+use crate::nav::strapdown::{self, Translation};
+use crate::sample::SiSample;
+use aid::{AidKind, AidRecord, AidStatus, CHI2_GATE_999};
+use eskf::{ATT, BA, BG, Cov, ErrorVector, Interval, N, POS, ProcessNoise, VEL, skew};
+use mag::{MagCheck, MagReference};
+use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
+use rest::{RestDetector, RestSettings};
+pub use settings::{FilterSettings, GravitySettings, NoiseSource};
+
+/// A read-only snapshot of the filter for the visualiser and the tests.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterDiagnostics {
+    /// The latest record of each aid source (index: [`AidKind::index`]).
+    pub aids: [AidRecord; 4],
+    /// The rest detector finds the board still.
+    pub at_rest: bool,
+    /// The last magnetometer epoch was rejected as disturbed.
+    pub mag_disturbed: bool,
+    /// A sensor was saturated or stuck in the last epoch.
+    pub sensor_fault: bool,
+    /// This record closed an epoch (the aid records are new).
+    pub epoch: bool,
+}
+
+/// Something the filter reports once, for the event log.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FilterEvent {
+    Started {
+        heading_from_mag: bool,
+        tilt_deg: f64,
+        gyro_noise_deg_s_rt_hz: f64,
+        accel_noise_ug_rt_hz: f64,
+    },
+    /// The field at Initialize is no plausible Earth field: no compass this run.
+    MagUnusable { norm_ut: f64 },
+    /// A sensor read its full scale: updates refused while it does.
+    Saturated { gyro: bool },
+    /// A channel read exactly the same value for `STUCK_S`: updates refused until it moves.
+    Stuck { channel: &'static str },
+    /// Input that is not a number reached the filter and was skipped.
+    NonFinite,
+}
+
+/// A channel that keeps one exact value this long is stuck: sensor noise makes every live
+/// channel change within a few samples, even at a 12-bit converter's resolution.
+pub const STUCK_S: f64 = 2.0;
+
+const CHANNEL_NAMES: [&str; 6] = ["ax", "ay", "az", "wx", "wy", "wz"];
+
+/// Sums over one epoch.
+#[derive(Debug, Clone, Copy, Default)]
+struct Epoch {
+    samples: u32,
+    dt_s: f64,
+    specific_force_world: Vector3<f64>,
+    gyro_raw_body: Vector3<f64>,
+    /// Angle turned, rad (for the scale-factor noise).
+    angle_rad: f64,
+    mag_world: Vector3<f64>,
+    mag_samples: u32,
+    /// Every sample of the epoch was at rest.
+    rest: bool,
+    fault: bool,
+}
+
+/// The plumb line: the specific force low-passed in the world frame (first order, time
+/// constant `GravitySettings::time_constant_s`), and the attitude low-passed the same way
+/// (the accelerometer bias reaches the mean through each sample's attitude). When the filter
+/// corrects the attitude, both are turned with it: the past samples were resolved with the
+/// old attitude, so the low-pass then holds what they would read in the corrected frame — the
+/// quasi-inertial low-pass of VQF (Laidig & Seel 2023, §3.1), here inside the Kalman filter.
+#[derive(Debug, Clone, Copy)]
+struct PlumbLine {
+    force_world: Vector3<f64>,
+    world_from_body: Matrix3<f64>,
+    /// Sensor time the low-pass has been filling since its last reset, s.
+    filled_s: f64,
+}
+
+impl Default for PlumbLine {
+    fn default() -> Self {
+        Self {
+            force_world: Vector3::zeros(),
+            world_from_body: Matrix3::identity(),
+            filled_s: 0.0,
+        }
+    }
+}
+
+/// Welford running mean and variance of a 3-vector, per axis (the rest window's noise).
+#[derive(Debug, Clone, Copy, Default)]
+struct Spread {
+    n: u64,
+    mean: Vector3<f64>,
+    m2: Vector3<f64>,
+}
+
+impl Spread {
+    fn add(&mut self, x: &Vector3<f64>) {
+        self.n += 1;
+        let d = x - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d.component_mul(&(x - self.mean));
+    }
+    /// Largest per-axis standard deviation.
+    fn sigma(&self) -> Option<f64> {
+        (self.n >= 20).then(|| (self.m2 / (self.n - 1) as f64).map(f64::sqrt).max())
+    }
+}
+
+/// The error-state Kalman filter mode.
+pub struct Filter {
+    settings: FilterSettings,
+    noise: ProcessNoise,
+    initialized: bool,
+    world_from_body: UnitQuaternion<f64>,
+    translation: Translation,
+    gyro_bias: Vector3<f64>,
+    accel_bias: Vector3<f64>,
+    p: Cov,
+    /// Previous sample's corrected rate, world acceleration and time.
+    previous: Option<(Vector3<f64>, Vector3<f64>, f64)>,
+    epoch: Epoch,
+    plumb: PlumbLine,
+    rest: RestDetector,
+    mag_ref: Option<MagReference>,
+    /// Rest window before Initialize: spreads for the noise, means for the alignment.
+    window_accel: Spread,
+    window_gyro: Spread,
+    window_mag: Spread,
+    window_dt: Spread,
+    /// Stuck-channel watch: last value and since when it has not changed.
+    last_values: [f64; 6],
+    unchanged_since_s: [f64; 6],
+    stuck_reported: [bool; 6],
+    saturation_reported: [bool; 2],
+    non_finite_reported: bool,
+    non_finite_skipped: u64,
+    diagnostics: FilterDiagnostics,
+}
+
+impl Filter {
+    pub fn new(settings: FilterSettings) -> Self {
+        let noise = match settings.noise {
+            NoiseSource::Given(n) => n,
+            NoiseSource::MeasuredAtRest { bias, floor } => ProcessNoise {
+                gyro_rad_s_rt_hz: floor.gyro_rad_s_rt_hz,
+                accel_m_s2_rt_hz: floor.accel_m_s2_rt_hz,
+                ..bias
+            },
+        };
+        Self {
+            settings,
+            noise,
+            initialized: false,
+            world_from_body: UnitQuaternion::identity(),
+            translation: Translation::default(),
+            gyro_bias: Vector3::zeros(),
+            accel_bias: Vector3::zeros(),
+            p: Cov::identity(),
+            previous: None,
+            epoch: Epoch {
+                rest: true,
+                ..Epoch::default()
+            },
+            plumb: PlumbLine::default(),
+            rest: RestDetector::new(RestSettings::from_noise(0.0, 0.0)),
+            mag_ref: None,
+            window_accel: Spread::default(),
+            window_gyro: Spread::default(),
+            window_mag: Spread::default(),
+            window_dt: Spread::default(),
+            last_values: [f64::NAN; 6],
+            unchanged_since_s: [0.0; 6],
+            stuck_reported: [false; 6],
+            saturation_reported: [false; 2],
+            non_finite_reported: false,
+            non_finite_skipped: 0,
+            diagnostics: FilterDiagnostics {
+                aids: AidKind::ALL.map(|k| AidRecord::idle(k, 0.0)),
+                at_rest: false,
+                mag_disturbed: false,
+                sensor_fault: false,
+                epoch: false,
+            },
+        }
+    }
+
+    pub fn is_initialized(&self) -> bool {
+        self.initialized
+    }
+
+    pub fn noise(&self) -> &ProcessNoise {
+        &self.noise
+    }
+
+    pub fn covariance(&self) -> &Cov {
+        &self.p
+    }
+
+    /// A Null started: the rest window starts again.
+    pub fn rest_window_start(&mut self) {
+        self.window_accel = Spread::default();
+        self.window_gyro = Spread::default();
+        self.window_mag = Spread::default();
+        self.window_dt = Spread::default();
+    }
+
+    /// Initialize: align on the rest window (its means after the front end's corrections).
+    /// `null_means`: the mean specific force and rate of the Null, if one ran, in the units
+    /// the records now have (its own window otherwise).
+    pub fn initialize(
+        &mut self,
+        null_means: Option<(Vector3<f64>, Vector3<f64>)>,
+        events: &mut Vec<FilterEvent>,
+    ) {
+        let (f_mean, _w_mean) = null_means
+            .filter(|(f, _)| f.norm() > 0.5 * STANDARD_GRAVITY_M_S2)
+            .unwrap_or((self.window_accel.mean, self.window_gyro.mean));
+        let f_mean = if f_mean.norm() > 0.5 * STANDARD_GRAVITY_M_S2 {
+            f_mean
+        } else {
+            Vector3::z() * STANDARD_GRAVITY_M_S2
+        };
+        // Measured white noise where the settings ask for it.
+        if let NoiseSource::MeasuredAtRest { bias, floor } = self.settings.noise {
+            let dt = self.window_dt.mean.x;
+            let density = |sigma: Option<f64>, floor: f64| match sigma {
+                // White noise of density d sampled at fs has σ² = d²·fs/2.
+                Some(s) if dt > 0.0 => (s * (2.0 * dt).sqrt()).max(floor),
+                _ => floor,
+            };
+            self.noise = ProcessNoise {
+                gyro_rad_s_rt_hz: density(self.window_gyro.sigma(), floor.gyro_rad_s_rt_hz),
+                accel_m_s2_rt_hz: density(self.window_accel.sigma(), floor.accel_m_s2_rt_hz),
+                ..bias
+            };
+        }
+        let dt = if self.window_dt.n > 0 && self.window_dt.mean.x > 0.0 {
+            self.window_dt.mean.x
+        } else {
+            0.01
+        };
+        // Per-sample σ for the rest detector: white noise of the densities over the Nyquist band.
+        let per_sample = |d: f64| d * (0.5 / dt).sqrt();
+        self.rest = RestDetector::new(RestSettings::from_noise(
+            per_sample(self.noise.gyro_rad_s_rt_hz) * 3f64.sqrt(),
+            per_sample(self.noise.accel_m_s2_rt_hz),
+        ));
+
+        // Roll and pitch: the rotation taking the measured up to the world's up, the smallest
+        // one (no heading from gravity).
+        let up_body = f_mean.normalize();
+        let tilt = UnitQuaternion::rotation_between(&up_body, &Vector3::z()).unwrap_or_else(|| {
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+        });
+        let mut world_from_body = tilt;
+        // Heading: about the world's up, so that the long axis is north, or the field is.
+        let heading_of =
+            |q: &UnitQuaternion<f64>| crate::attitude::EulerAngles::from_quaternion(q).heading_rad;
+        world_from_body =
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), heading_of(&world_from_body))
+                * world_from_body;
+        let mut from_mag = false;
+        self.mag_ref = None;
+        if self.window_mag.n > 0 {
+            let field_world = world_from_body * self.window_mag.mean;
+            if self.settings.heading_from_mag {
+                // Turn the field's horizontal part to north (magnetic; declination unknown).
+                let az = mag::azimuth_rad(&field_world);
+                world_from_body =
+                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), az) * world_from_body;
+                from_mag = true;
+            }
+            let field_world = world_from_body * self.window_mag.mean;
+            self.mag_ref = MagReference::learn(&field_world, &self.settings.mag);
+            if self.mag_ref.is_none() {
+                events.push(FilterEvent::MagUnusable {
+                    norm_ut: field_world.norm(),
+                });
+                from_mag = false;
+            }
+        }
+        self.world_from_body = world_from_body;
+        self.translation = Translation::default();
+        self.gyro_bias = Vector3::zeros();
+        self.accel_bias = Vector3::zeros();
+        self.previous = None;
+
+        // Initial covariance: the tilt is as good as the rest window's mean and the
+        // accelerometer bias allow, the heading as the compass or the declaration.
+        let s = &self.settings;
+        let n_window = self.window_accel.n.max(1) as f64;
+        let tilt_sigma = (s.initial_accel_bias_m_s2.powi(2)
+            + self.noise.accel_m_s2_rt_hz.powi(2) / (n_window * dt))
+            .sqrt()
+            / STANDARD_GRAVITY_M_S2;
+        let heading_sigma = if from_mag {
+            s.mag.heading_sigma_rad
+        } else {
+            s.declared_heading_sigma_rad
+        };
+        let mut p = Cov::zeros();
+        let mut set = |start: usize, sigma: [f64; 3]| {
+            for k in 0..3 {
+                p[(start + k, start + k)] = sigma[k] * sigma[k];
+            }
+        };
+        set(ATT, [tilt_sigma, tilt_sigma, heading_sigma]);
+        set(VEL, [1e-3; 3]);
+        set(POS, [1e-3; 3]);
+        set(BG, [s.initial_gyro_bias_rad_s; 3]);
+        set(BA, [s.initial_accel_bias_m_s2; 3]);
+        self.p = p;
+        self.epoch = Epoch {
+            rest: true,
+            ..Epoch::default()
+        };
+        // The rest window's mean is as good a plumb line as a full low-pass.
+        self.plumb = PlumbLine {
+            force_world: world_from_body * f_mean,
+            world_from_body: world_from_body.to_rotation_matrix().into_inner(),
+            filled_s: self.settings.gravity.time_constant_s,
+        };
+        self.rest.reset();
+        self.initialized = true;
+        events.push(FilterEvent::Started {
+            heading_from_mag: from_mag,
+            tilt_deg: up_body.angle(&Vector3::z()).to_degrees(),
+            gyro_noise_deg_s_rt_hz: self.noise.gyro_rad_s_rt_hz.to_degrees(),
+            accel_noise_ug_rt_hz: self.noise.accel_m_s2_rt_hz / STANDARD_GRAVITY_M_S2 * 1e6,
+        });
+    }
+
+    /// The current solution (identity and zeros before Initialize).
+    pub fn solution(&self) -> Solution {
+        let d = self.p.diagonal().map(|v| v.max(0.0).sqrt());
+        let v3 = |k: usize| Vector3::new(d[k], d[k + 1], d[k + 2]);
+        Solution {
+            world_from_body: self.world_from_body,
+            angles: crate::attitude::EulerAngles::from_quaternion(&self.world_from_body),
+            velocity_world_m_s: self.translation.velocity_world_m_s,
+            position_world_m: self.translation.position_world_m,
+            gyro_bias_body_rad_s: self.gyro_bias,
+            accel_bias_body_m_s2: self.accel_bias,
+            sigma: self.initialized.then(|| Sigma {
+                attitude_world_rad: v3(ATT),
+                velocity_world_m_s: v3(VEL),
+                position_world_m: v3(POS),
+                gyro_bias_body_rad_s: v3(BG),
+                accel_bias_body_m_s2: v3(BA),
+            }),
+        }
+    }
+
+    /// Records skipped because a value was not a number (the first is also an event; the
+    /// total is in the closing summary).
+    pub fn non_finite_skipped(&self) -> u64 {
+        self.non_finite_skipped
+    }
+
+    pub fn diagnostics(&self) -> &FilterDiagnostics {
+        &self.diagnostics
+    }
+
+    /// One record (compensated and nulled by the front end).
+    pub fn process(&mut self, imu: &SiSample, events: &mut Vec<FilterEvent>) {
+        self.diagnostics.epoch = false;
+        let finite = imu.accel_body_m_s2.iter().all(|v| v.is_finite())
+            && imu.gyro_body_rad_s.iter().all(|v| v.is_finite())
+            && imu.t_s.is_finite();
+        if !finite {
+            self.non_finite_skipped += 1;
+            if !self.non_finite_reported {
+                self.non_finite_reported = true;
+                events.push(FilterEvent::NonFinite);
+            }
+            return;
+        }
+        let mag = imu.mag_body_ut.filter(|m| m.iter().all(|v| v.is_finite()));
+        let fault = self.watch_faults(imu, events);
+        if !self.initialized {
+            if let Some((_, _, t)) = self.previous {
+                self.window_dt.add(&Vector3::repeat(imu.t_s - t));
+            }
+            self.window_accel.add(&imu.accel_body_m_s2);
+            self.window_gyro.add(&imu.gyro_body_rad_s);
+            if let Some(m) = mag {
+                self.window_mag.add(&m);
+            }
+            self.previous = Some((Vector3::zeros(), Vector3::zeros(), imu.t_s));
+            return;
+        }
+
+        let rate = imu.gyro_body_rad_s - self.gyro_bias;
+        let force = imu.accel_body_m_s2 - self.accel_bias;
+        let Some((rate0, accel0, t0)) = self.previous else {
+            let accel = strapdown::accel_world_m_s2(&self.world_from_body, &force);
+            self.previous = Some((rate, accel, imu.t_s));
+            return;
+        };
+        let dt = (imu.t_s - t0).max(0.0);
+        self.world_from_body = strapdown::quaternion_step(&self.world_from_body, &rate0, &rate, dt);
+        let force_world = self.world_from_body * force;
+        let accel = force_world + strapdown::gravity_world_m_s2();
+        self.translation.step(&accel0, &accel, dt);
+        self.previous = Some((rate, accel, imu.t_s));
+
+        let still = self.rest.update(imu.t_s, rate.norm(), force.norm());
+        let e = &mut self.epoch;
+        e.samples += 1;
+        e.dt_s += dt;
+        e.specific_force_world += force_world;
+        e.gyro_raw_body += imu.gyro_body_rad_s;
+        e.angle_rad += rate.norm() * dt;
+        if let Some(m) = mag {
+            e.mag_world += self.world_from_body * m;
+            e.mag_samples += 1;
+        }
+        e.rest &= still;
+        e.fault |= fault;
+        let pl = &mut self.plumb;
+        if fault {
+            // The low-pass would hold the faulty sample for a time constant: start it again.
+            *pl = PlumbLine::default();
+        }
+        let alpha = if pl.filled_s == 0.0 {
+            1.0
+        } else {
+            (dt / self.settings.gravity.time_constant_s).min(1.0)
+        };
+        pl.force_world += (force_world - pl.force_world) * alpha;
+        pl.world_from_body +=
+            (self.world_from_body.to_rotation_matrix().into_inner() - pl.world_from_body) * alpha;
+        pl.filled_s += dt;
+        if e.dt_s >= 1.0 / self.settings.epoch_hz {
+            self.close_epoch(imu.t_s);
+        }
+    }
+
+    /// Saturation and stuck channels; returns whether this sample is faulty.
+    fn watch_faults(&mut self, imu: &SiSample, events: &mut Vec<FilterEvent>) -> bool {
+        let s = &self.settings;
+        let values = [
+            imu.accel_body_m_s2.x,
+            imu.accel_body_m_s2.y,
+            imu.accel_body_m_s2.z,
+            imu.gyro_body_rad_s.x,
+            imu.gyro_body_rad_s.y,
+            imu.gyro_body_rad_s.z,
+        ];
+        // Within 2 % of full scale is at it: the analog chain's offsets shift the rail a little.
+        let near = |v: f64, fs: Option<f64>| fs.is_some_and(|fs| v.abs() >= 0.98 * fs);
+        let sat_accel = values[..3]
+            .iter()
+            .any(|&v| near(v, s.accel_full_scale_m_s2));
+        let sat_gyro = values[3..]
+            .iter()
+            .any(|&v| near(v, s.gyro_full_scale_rad_s));
+        for (k, sat) in [sat_accel, sat_gyro].into_iter().enumerate() {
+            if sat && !self.saturation_reported[k] {
+                self.saturation_reported[k] = true;
+                events.push(FilterEvent::Saturated { gyro: k == 1 });
+            }
+        }
+        let mut stuck = false;
+        for (k, &v) in values.iter().enumerate() {
+            if v != self.last_values[k] {
+                self.last_values[k] = v;
+                self.unchanged_since_s[k] = imu.t_s;
+            } else if imu.t_s - self.unchanged_since_s[k] >= STUCK_S {
+                stuck = true;
+                if !self.stuck_reported[k] {
+                    self.stuck_reported[k] = true;
+                    events.push(FilterEvent::Stuck {
+                        channel: CHANNEL_NAMES[k],
+                    });
+                }
+            }
+        }
+        sat_accel || sat_gyro || stuck
+    }
+
+    fn close_epoch(&mut self, t_s: f64) {
+        let e = std::mem::replace(
+            &mut self.epoch,
+            Epoch {
+                rest: true,
+                ..Epoch::default()
+            },
+        );
+        let n = f64::from(e.samples);
+        let iv = Interval {
+            world_from_body: self.world_from_body,
+            specific_force_world_m_s2: e.specific_force_world / n,
+            dt_s: e.dt_s,
+        };
+        eskf::propagate(&mut self.p, &iv, &self.noise);
+        // Scale-factor uncertainty: a random walk in the angle turned (see the settings).
+        let scale_var = self.settings.gyro_scale_sigma.powi(2) * e.angle_rad;
+        for k in 0..3 {
+            self.p[(ATT + k, ATT + k)] += scale_var;
+        }
+
+        let mut aids = AidKind::ALL.map(|k| AidRecord::idle(k, t_s));
+        if e.fault {
+            for a in aids.iter_mut().filter(|a| a.kind != AidKind::MagHeading) {
+                a.status = AidStatus::RejectedSensorFault;
+            }
+        } else {
+            if e.rest {
+                aids[AidKind::ZeroVelocity.index()] = self.zero_velocity(t_s);
+                aids[AidKind::ZeroRate.index()] =
+                    self.zero_rate(t_s, &(e.gyro_raw_body / n), e.dt_s);
+            }
+        }
+        aids[AidKind::Gravity.index()] = if e.fault {
+            let mut r = AidRecord::idle(AidKind::Gravity, t_s);
+            r.status = AidStatus::RejectedSensorFault;
+            r
+        } else if self.plumb.filled_s < self.settings.gravity.time_constant_s {
+            // Still filling after a fault: not yet a plumb line.
+            AidRecord::idle(AidKind::Gravity, t_s)
+        } else {
+            self.gravity(t_s, e.dt_s)
+        };
+        self.diagnostics.mag_disturbed = false;
+        if e.mag_samples > 0
+            && let Some(reference) = self.mag_ref
+        {
+            let field_world = e.mag_world / f64::from(e.mag_samples);
+            aids[AidKind::MagHeading.index()] = self.mag_heading(t_s, &reference, &field_world);
+            self.diagnostics.mag_disturbed =
+                aids[AidKind::MagHeading.index()].status == AidStatus::RejectedDisturbance;
+        }
+        self.diagnostics.aids = aids;
+        self.diagnostics.at_rest = e.rest;
+        self.diagnostics.sensor_fault = e.fault;
+        self.diagnostics.epoch = true;
+    }
+
+    /// Try one measurement: gate, update, inject. Fills the record's statistics and status.
+    fn try_update<const M: usize>(
+        &mut self,
+        record: &mut AidRecord,
+        h: &SMatrix<f64, M, N>,
+        r: &SMatrix<f64, M, M>,
+        y: &SVector<f64, M>,
+    ) {
+        for k in 0..M {
+            record.innovation[k] = y[k];
+        }
+        let Some((inn, s_inv)) = eskf::innovation(&self.p, h, r, y) else {
+            record.status = AidStatus::RejectedGate;
+            return;
+        };
+        for k in 0..M {
+            record.variance[k] = inn.variance[k];
+        }
+        record.test_ratio = inn.test_ratio;
+        if inn.test_ratio > CHI2_GATE_999[M - 1] {
+            record.status = AidStatus::RejectedGate;
+            return;
+        }
+        let dx = eskf::update(&mut self.p, h, r, y, &s_inv);
+        self.inject(&dx);
+        record.status = AidStatus::Accepted;
+    }
+
+    /// Move the error estimate into the nominal state and reset the error to zero; the
+    /// covariance follows the reset's Jacobian G = I + ½[δθ]× on the attitude block (Solà
+    /// 2017, §7.2, for a world-frame error).
+    fn inject(&mut self, dx: &ErrorVector) {
+        let v = |k: usize| Vector3::new(dx[k], dx[k + 1], dx[k + 2]);
+        let dtheta = v(ATT);
+        self.world_from_body = UnitQuaternion::new_normalize(
+            (UnitQuaternion::from_scaled_axis(dtheta) * self.world_from_body).into_inner(),
+        );
+        self.translation.velocity_world_m_s += v(VEL);
+        self.translation.position_world_m += v(POS);
+        self.gyro_bias += v(BG);
+        self.accel_bias += v(BA);
+        // The plumb line's past samples were resolved with the old attitude: turn them too.
+        let turn = UnitQuaternion::from_scaled_axis(dtheta);
+        self.plumb.force_world = turn * self.plumb.force_world;
+        self.plumb.world_from_body =
+            turn.to_rotation_matrix().into_inner() * self.plumb.world_from_body;
+        let g = Matrix3::identity() + skew(&dtheta) * 0.5;
+        let mut reset = Cov::identity();
+        reset.fixed_view_mut::<3, 3>(ATT, ATT).copy_from(&g);
+        self.p = reset * self.p * reset.transpose();
+        eskf::symmetrise(&mut self.p);
+        // The previous sample's corrected rate carries the old gyro bias; the next interval's
+        // two-sample step starts from the corrected one.
+        if let Some((rate, accel, t)) = self.previous {
+            self.previous = Some((rate - v(BG), accel, t));
+        }
+    }
+
+    fn zero_velocity(&mut self, t_s: f64) -> AidRecord {
+        let mut rec = AidRecord::idle(AidKind::ZeroVelocity, t_s);
+        rec.observation = [0.0; 3];
+        // After a long unaided stretch (a carried board, no GPS) the velocity has run off by
+        // metres per second; its covariance with the attitude and biases is then a product of
+        // the linearisation far outside its validity, and an update through it would turn the
+        // velocity error into tilt and accelerometer bias. So a velocity that is lost is not
+        // updated but re-established: set to zero, its covariance to the update's, and its
+        // correlations (and the position's, which rest on it) cut.
+        let vel_sigma = (0..3)
+            .map(|k| self.p[(VEL + k, VEL + k)])
+            .fold(0.0, f64::max)
+            .sqrt();
+        if vel_sigma > self.settings.velocity_lost_sigma_m_s {
+            let y = -self.translation.velocity_world_m_s;
+            rec.innovation = y.into();
+            self.translation.velocity_world_m_s = Vector3::zeros();
+            let var = self.settings.zero_velocity_sigma_m_s.powi(2);
+            for start in [VEL, POS] {
+                for k in start..start + 3 {
+                    let keep = self.p[(k, k)];
+                    for j in 0..N {
+                        self.p[(k, j)] = 0.0;
+                        self.p[(j, k)] = 0.0;
+                    }
+                    self.p[(k, k)] = if start == VEL { var } else { keep };
+                }
+            }
+            rec.variance = [var; 3];
+            rec.status = AidStatus::Reset;
+            return rec;
+        }
+        let mut h = SMatrix::<f64, 3, N>::zeros();
+        h.fixed_view_mut::<3, 3>(0, VEL)
+            .copy_from(&Matrix3::identity());
+        let r = Matrix3::identity() * self.settings.zero_velocity_sigma_m_s.powi(2);
+        let y = -self.translation.velocity_world_m_s;
+        self.try_update(&mut rec, &h, &r, &y);
+        rec
+    }
+
+    fn zero_rate(&mut self, t_s: f64, gyro_mean: &Vector3<f64>, dt_s: f64) -> AidRecord {
+        let mut rec = AidRecord::idle(AidKind::ZeroRate, t_s);
+        rec.observation = (*gyro_mean).into();
+        let mut h = SMatrix::<f64, 3, N>::zeros();
+        h.fixed_view_mut::<3, 3>(0, BG)
+            .copy_from(&Matrix3::identity());
+        // The mean of white noise of density d over T has variance d²/T.
+        let sigma2 = self.noise.gyro_rad_s_rt_hz.powi(2) / dt_s.max(1e-6)
+            + self.settings.zero_rate_floor_rad_s.powi(2);
+        let r = Matrix3::identity() * sigma2;
+        let y = gyro_mean - self.gyro_bias;
+        self.try_update(&mut rec, &h, &r, &y);
+        rec
+    }
+
+    fn gravity(&mut self, t_s: f64, epoch_s: f64) -> AidRecord {
+        let mut rec = AidRecord::idle(AidKind::Gravity, t_s);
+        let f_world = self.plumb.force_world;
+        rec.observation = f_world.into();
+        let g = STANDARD_GRAVITY_M_S2;
+        let gs = &self.settings.gravity;
+        // | |f̄| − g | bounds the low-passed acceleration from below (the norm does not
+        // depend on the attitude estimate's error).
+        let deviation = (f_world.norm() - g).abs();
+        if deviation > gs.reject_fraction * g {
+            rec.status = AidStatus::RejectedAcceleration;
+            return rec;
+        }
+        let up = Vector3::new(0.0, 0.0, g);
+        let mut h = SMatrix::<f64, 3, N>::zeros();
+        h.fixed_view_mut::<3, 3>(0, ATT).copy_from(&skew(&up));
+        h.fixed_view_mut::<3, 3>(0, BA)
+            .copy_from(&self.plumb.world_from_body);
+        // The low-pass averages white noise over 2τ (a first-order low-pass's noise
+        // bandwidth), the acceleration a moving board hides, and the one it shows
+        // (down-weighting: a board that accelerates a little counts for less).
+        let tau = gs.time_constant_s;
+        let sigma2 = self.noise.accel_m_s2_rt_hz.powi(2) / (2.0 * tau)
+            + gs.motion_sigma_m_s2.powi(2)
+            + deviation.powi(2);
+        // One low-pass value carries 2τ of data; updating with it every epoch would count the
+        // same data 2τ/epoch times. Spreading its information over those epochs (R times
+        // 2τ/epoch) keeps the filter's confidence what one independent measurement per 2τ
+        // would give, while the correction follows every epoch.
+        let dilution = (2.0 * tau / epoch_s.max(1e-6)).max(1.0);
+        let r = Matrix3::identity() * (sigma2 * dilution);
+        let y = f_world - up;
+        self.try_update(&mut rec, &h, &r, &y);
+        rec
+    }
+
+    fn mag_heading(
+        &mut self,
+        t_s: f64,
+        reference: &MagReference,
+        field_world: &Vector3<f64>,
+    ) -> AidRecord {
+        let mut rec = AidRecord::idle(AidKind::MagHeading, t_s);
+        rec.observation = (*field_world).into();
+        match reference.check(field_world, &self.settings.mag) {
+            MagCheck::Disturbed => rec.status = AidStatus::RejectedDisturbance,
+            MagCheck::Heading { error_rad } => {
+                let mut h = SMatrix::<f64, 1, N>::zeros();
+                h[(0, ATT + 2)] = 1.0;
+                let r = SMatrix::<f64, 1, 1>::new(self.settings.mag.heading_sigma_rad.powi(2));
+                let y = SVector::<f64, 1>::new(error_rad);
+                self.try_update(&mut rec, &h, &r, &y);
+            }
+        }
+        rec
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attitude::EulerAngles;
+
+    const G: f64 = STANDARD_GRAVITY_M_S2;
+
+    /// A sample of an ideal IMU, but for a tiny deterministic jitter (a live sensor's values
+    /// never repeat exactly; a noiseless one would read as stuck).
+    fn sample(t_s: f64, world_from_body: &UnitQuaternion<f64>, rate: Vector3<f64>) -> SiSample {
+        let jitter = (t_s * 7919.0).sin() * 1e-5;
+        SiSample {
+            seq: 0,
+            t_s,
+            accel_body_m_s2: world_from_body.inverse() * Vector3::new(0.0, 0.0, G)
+                + Vector3::new(jitter, -jitter, jitter),
+            gyro_body_rad_s: rate + Vector3::new(-jitter, jitter, jitter) * 0.1,
+            mag_body_ut: Some(world_from_body.inverse() * Vector3::new(0.0, 21.5, -43.0)),
+            temp_c: None,
+        }
+    }
+
+    /// A filter aligned on a still board at `truth` over one second at 100 Hz.
+    fn aligned(truth: &UnitQuaternion<f64>, settings: FilterSettings) -> (Filter, f64) {
+        let mut f = Filter::new(settings);
+        let mut ev = Vec::new();
+        let mut t = 0.0;
+        for _ in 0..100 {
+            f.process(&sample(t, truth, Vector3::zeros()), &mut ev);
+            t += 0.01;
+        }
+        f.initialize(None, &mut ev);
+        (f, t)
+    }
+
+    #[test]
+    fn a_tilted_start_is_kept_as_tilt_and_the_heading_comes_from_the_compass() {
+        let truth = EulerAngles::from_degrees(20.0, -35.0, 70.0).to_quaternion();
+        let (f, _) = aligned(&truth, FilterSettings::for_unknown_imu());
+        let s = f.solution();
+        assert!(s.tilt_error_rad(&truth).to_degrees() < 1e-6);
+        assert!(s.heading_error_rad(&truth).to_degrees().abs() < 1e-6);
+        assert!(s.accel_bias_body_m_s2.norm() == 0.0);
+    }
+
+    #[test]
+    fn gravity_pulls_a_wrong_tilt_back_and_the_compass_a_wrong_heading() {
+        let truth = EulerAngles::from_degrees(10.0, 5.0, 30.0).to_quaternion();
+        let (mut f, mut t) = aligned(&truth, FilterSettings::for_unknown_imu());
+        // Knock the estimate off by 3° of tilt and 10° of heading.
+        f.world_from_body =
+            UnitQuaternion::from_euler_angles(3f64.to_radians(), 0.0, 10f64.to_radians())
+                * f.world_from_body;
+        f.p[(ATT, ATT)] = 0.1;
+        f.p[(ATT + 1, ATT + 1)] = 0.1;
+        f.p[(ATT + 2, ATT + 2)] = 0.1;
+        let mut ev = Vec::new();
+        for _ in 0..3000 {
+            f.process(&sample(t, &truth, Vector3::zeros()), &mut ev);
+            t += 0.01;
+        }
+        let s = f.solution();
+        // At rest a tilt error and a horizontal accelerometer bias look the same; the filter
+        // splits the 3° by their priors, so what is left of the tilt is bounded by the bias
+        // prior (σ_ba/g = 0.29°), and tilt and bias together explain the plumb line exactly.
+        let tilt_deg = s.tilt_error_rad(&truth).to_degrees();
+        let prior_deg = (f.settings.initial_accel_bias_m_s2 / G).to_degrees();
+        assert!(
+            tilt_deg < prior_deg,
+            "tilt {tilt_deg}° vs prior {prior_deg}°"
+        );
+        let f_body = truth.inverse() * Vector3::new(0.0, 0.0, G) - s.accel_bias_body_m_s2;
+        let apparent = (s.world_from_body * f_body)
+            .angle(&Vector3::z())
+            .to_degrees();
+        assert!(apparent < 0.01, "plumb line off by {apparent}°");
+        // The compass at 20° per epoch, 50 epochs a second: after 30 s its σ is about
+        // 20°/√1500 ≈ 0.5°, and the filter knows it.
+        let heading_deg = s.heading_error_rad(&truth).to_degrees().abs();
+        let sigma_deg = s.sigma.unwrap().attitude_world_rad.z.to_degrees();
+        assert!(
+            heading_deg < 3.0 * sigma_deg,
+            "heading {heading_deg}° with σ {sigma_deg}°"
+        );
+        assert!(sigma_deg < 0.8, "σ {sigma_deg}°");
+    }
+
+    #[test]
+    fn input_that_is_not_a_number_never_reaches_the_state() {
+        let truth = UnitQuaternion::identity();
+        let (mut f, t) = aligned(&truth, FilterSettings::for_unknown_imu());
+        let before = f.solution();
+        let mut ev = Vec::new();
+        let mut bad = sample(t, &truth, Vector3::zeros());
+        bad.gyro_body_rad_s.x = f64::NAN;
+        f.process(&bad, &mut ev);
+        bad.accel_body_m_s2.z = f64::INFINITY;
+        bad.gyro_body_rad_s.x = 0.0;
+        f.process(&bad, &mut ev);
+        assert_eq!(f.solution(), before);
+        assert_eq!(ev, [FilterEvent::NonFinite]);
+        assert_eq!(f.non_finite_skipped(), 2);
+    }
+
+    #[test]
+    fn a_stuck_channel_is_reported_and_its_epochs_refuse_aiding() {
+        let truth = UnitQuaternion::identity();
+        let (mut f, mut t) = aligned(&truth, FilterSettings::for_unknown_imu());
+        let mut ev = Vec::new();
+        // Every channel noisy except wz, which sticks at one value.
+        for k in 0..400 {
+            let mut s = sample(t, &truth, Vector3::zeros());
+            let jitter = if k % 2 == 0 { 1e-4 } else { -1e-4 };
+            s.accel_body_m_s2 += Vector3::repeat(jitter);
+            s.gyro_body_rad_s = Vector3::new(jitter, -jitter, 0.001);
+            f.process(&s, &mut ev);
+            t += 0.01;
+        }
+        assert!(ev.contains(&FilterEvent::Stuck { channel: "wz" }), "{ev:?}");
+        let d = f.diagnostics();
+        assert!(d.sensor_fault);
+        assert_eq!(
+            d.aids[AidKind::Gravity.index()].status,
+            AidStatus::RejectedSensorFault
+        );
+        assert_eq!(
+            d.aids[AidKind::ZeroRate.index()].status,
+            AidStatus::RejectedSensorFault
+        );
+    }
+
+    #[test]
+    fn a_board_at_rest_learns_its_gyro_bias_and_keeps_its_heading() {
+        let truth = EulerAngles::from_degrees(0.0, 0.0, 0.0).to_quaternion();
+        let (mut f, mut t) = aligned(&truth, FilterSettings::for_unknown_imu());
+        let bias = Vector3::new(0.02, -0.01, 0.03).map(f64::to_radians);
+        let mut ev = Vec::new();
+        let h0 = f.solution().angles.heading_rad;
+        for _ in 0..3000 {
+            let mut s = sample(t, &truth, bias);
+            s.mag_body_ut = None;
+            f.process(&s, &mut ev);
+            t += 0.01;
+        }
+        let sol = f.solution();
+        let sigma = sol.sigma.unwrap().gyro_bias_body_rad_s;
+        for k in 0..3 {
+            assert!(
+                (sol.gyro_bias_body_rad_s[k] - bias[k]).abs() < 3.0 * sigma[k].max(1e-5),
+                "{k}"
+            );
+        }
+        assert!(f.diagnostics().at_rest);
+        let zr = f.diagnostics().aids[AidKind::ZeroRate.index()];
+        assert_eq!(zr.status, AidStatus::Accepted, "{zr:?}");
+        let drift = (sol.angles.heading_rad - h0).to_degrees().abs();
+        assert!(drift < 0.05, "heading drifted {drift}°");
+        assert!(sol.position_world_m.norm() < 1e-3);
+    }
+
+    #[test]
+    fn a_magnet_next_to_the_board_is_rejected_and_does_not_drag_the_heading() {
+        let truth = UnitQuaternion::identity();
+        let (mut f, mut t) = aligned(&truth, FilterSettings::for_unknown_imu());
+        let mut ev = Vec::new();
+        let h0 = f.solution().angles.heading_rad;
+        for _ in 0..500 {
+            let mut s = sample(t, &truth, Vector3::zeros());
+            // A magnet: 60 µT more along x.
+            s.mag_body_ut = s.mag_body_ut.map(|m| m + Vector3::new(60.0, 0.0, 0.0));
+            f.process(&s, &mut ev);
+            t += 0.01;
+        }
+        let d = f.diagnostics();
+        assert!(d.mag_disturbed);
+        assert_eq!(
+            d.aids[AidKind::MagHeading.index()].status,
+            AidStatus::RejectedDisturbance
+        );
+        let drift = (f.solution().angles.heading_rad - h0).to_degrees().abs();
+        assert!(drift < 0.05, "heading dragged by {drift}°");
+    }
+
+    #[test]
+    fn the_covariance_stays_symmetric_and_positive_definite_while_tumbling() {
+        // Tumbling about all three axes at up to 200 °/s for a minute, no rest.
+        let (mut f, mut t) = aligned(
+            &UnitQuaternion::identity(),
+            FilterSettings::for_unknown_imu(),
+        );
+        let mut q = UnitQuaternion::identity();
+        let mut ev = Vec::new();
+        let dt = 0.005;
+        for k in 0..12_000 {
+            let s_ = k as f64 * dt;
+            let w = Vector3::new(
+                (1.3 * s_).sin() * 3.0,
+                (0.7 * s_).cos() * 2.5,
+                (0.3 * s_).sin() * 3.5,
+            );
+            q = crate::nav::strapdown::quaternion_step(&q, &w, &w, dt);
+            let mut s = sample(t, &q, w);
+            s.mag_body_ut = None;
+            f.process(&s, &mut ev);
+            t += dt;
+        }
+        let p = f.covariance();
+        assert!(p.iter().all(|v| v.is_finite()));
+        assert_eq!(*p, p.transpose());
+        assert!(p.cholesky().is_some(), "P lost positive definiteness");
+        let sol = f.solution();
+        assert!(
+            sol.tilt_error_rad(&q).to_degrees() < 1.0,
+            "{}",
+            sol.tilt_error_rad(&q).to_degrees()
+        );
+    }
+}

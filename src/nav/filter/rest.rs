@@ -1,0 +1,115 @@
+//! Rest detection: is the board still? Thresholds on the angular rate and on the specific
+//! force's distance from 1 g, held for a minimum time — the simple detector of the
+//! foot-mounted and static-alignment literature (Skog et al., "Zero-velocity detection — an
+//! algorithm evaluation", IEEE TBME 2010, §II: the "angular rate energy" and "acceleration
+//! moving variance" detectors), with thresholds set from the sensors' own noise.
+//!
+//! Why a hold time: a swing passes through zero rate at each turning point, and a hand that
+//! pauses is not a board on a table. Requiring every sample of `min_still_s` to be quiet
+//! separates the two at the cost of declaring rest that much late.
+
+/// Thresholds of the rest detector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RestSettings {
+    /// Largest bias-corrected rate norm of a still sample, rad/s.
+    pub max_rate_rad_s: f64,
+    /// Largest | |f| − g | of a still sample, m/s².
+    pub max_accel_deviation_m_s2: f64,
+    /// Time every sample must have been still before rest is declared, s.
+    pub min_still_s: f64,
+}
+
+impl RestSettings {
+    /// Thresholds from the per-sample noise σ of the rate norm and of the specific force
+    /// (rad/s, m/s²): four σ (one sample in 30 000 of a still board crosses it per axis), but
+    /// never below what a resting hand or a running engine would already exceed — 0.5 °/s and
+    /// 0.02 g are the floors (chosen: a board on a table is far quieter; a hand holding one
+    /// "still" shakes by ~1 °/s and ~0.03 g).
+    pub fn from_noise(rate_sigma_rad_s: f64, accel_sigma_m_s2: f64) -> Self {
+        Self {
+            max_rate_rad_s: (4.0 * rate_sigma_rad_s).max(0.5f64.to_radians()),
+            max_accel_deviation_m_s2: (4.0 * accel_sigma_m_s2)
+                .max(0.02 * crate::consts::STANDARD_GRAVITY_M_S2),
+            min_still_s: 0.3,
+        }
+    }
+}
+
+/// The detector's state.
+#[derive(Debug, Clone)]
+pub struct RestDetector {
+    settings: RestSettings,
+    still_since_s: Option<f64>,
+}
+
+impl RestDetector {
+    pub fn new(settings: RestSettings) -> Self {
+        Self {
+            settings,
+            still_since_s: None,
+        }
+    }
+
+    pub fn settings(&self) -> &RestSettings {
+        &self.settings
+    }
+
+    /// One sample: the rate norm (bias removed) and the specific force norm. Returns whether
+    /// the board is at rest now.
+    pub fn update(&mut self, t_s: f64, rate_norm_rad_s: f64, accel_norm_m_s2: f64) -> bool {
+        let s = &self.settings;
+        let still = rate_norm_rad_s < s.max_rate_rad_s
+            && (accel_norm_m_s2 - crate::consts::STANDARD_GRAVITY_M_S2).abs()
+                < s.max_accel_deviation_m_s2;
+        if !still {
+            self.still_since_s = None;
+            return false;
+        }
+        let since = *self.still_since_s.get_or_insert(t_s);
+        t_s - since >= s.min_still_s
+    }
+
+    pub fn reset(&mut self) {
+        self.still_since_s = None;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::consts::STANDARD_GRAVITY_M_S2 as G;
+
+    #[test]
+    fn rest_is_declared_after_the_hold_time_and_ends_at_once() {
+        let mut d = RestDetector::new(RestSettings::from_noise(0.001, 0.01));
+        let dt = 0.01;
+        let mut t = 0.0;
+        let mut first_rest = None;
+        for k in 0..100 {
+            if d.update(t, 0.0, G) && first_rest.is_none() {
+                first_rest = Some(k);
+            }
+            t += dt;
+        }
+        assert_eq!(first_rest, Some(30));
+        assert!(!d.update(t, 0.5, G), "a turn ends rest at once");
+        assert!(!d.update(t + dt, 0.0, G), "and the hold time starts again");
+    }
+
+    #[test]
+    fn a_swing_through_zero_rate_is_not_rest() {
+        let mut d = RestDetector::new(RestSettings::from_noise(0.001, 0.01));
+        let rest = (0..1000).any(|k| {
+            let t = k as f64 * 0.005;
+            let rate = (2.0 * std::f64::consts::PI * t / 2.0).sin().abs() * 1.0;
+            d.update(t, rate, G)
+        });
+        assert!(!rest);
+    }
+
+    #[test]
+    fn an_accelerated_board_without_rotation_is_not_at_rest() {
+        let mut d = RestDetector::new(RestSettings::from_noise(0.001, 0.01));
+        assert!((0..200).all(|k| !d.update(k as f64 * 0.01, 0.0, G * 1.05)));
+    }
+}

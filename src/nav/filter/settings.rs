@@ -1,0 +1,200 @@
+//! The filter's settings, each with its unit and the reason for its value. Noise figures come
+//! from the board description where there is one (the seed's board: its datasheet figures in
+//! `assets/board.toml`), else from the rest window at the start of the log (white noise) and
+//! stated consumer-MEMS figures (bias wander), since a CSV log does not say what IMU made it.
+
+use super::eskf::ProcessNoise;
+use super::mag::MagSettings;
+use crate::board::{BoardDescription, CHANNELS, PartKind};
+use crate::consts::STANDARD_GRAVITY_M_S2;
+
+/// Where the white-noise figures come from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NoiseSource {
+    /// Given (a board description, or the user).
+    Given(ProcessNoise),
+    /// Measured as the sample spread in the rest window before Initialize; the bias figures
+    /// are those of `bias` (given), the white-noise densities never below `floor`.
+    MeasuredAtRest {
+        bias: ProcessNoise,
+        floor: ProcessNoise,
+    },
+}
+
+/// Gravity as the plumb line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GravitySettings {
+    /// The plumb line is the specific force low-passed in the world frame with this time
+    /// constant, s. A board that is carried, swung or driven accelerates back and forth, but
+    /// its velocity stays bounded, so the mean of its acceleration over a stretch is the change
+    /// of velocity divided by the stretch: it falls as the stretch grows while the gyros'
+    /// drift over it stays small. 1 s (chosen: the shortest stretch over which a hand's
+    /// back-and-forth largely cancels — its motions last a second or less; VQF uses 3 s for the
+    /// same low-pass, Laidig & Seel 2023, §3.1; here the Kalman gain adds its own averaging on
+    /// top, so the low-pass can be shorter and follow the gyros' error bursts sooner).
+    pub time_constant_s: f64,
+    /// 1 σ per axis of the low-passed acceleration the board may have without showing it,
+    /// m/s²: the velocity change a hand makes over a time constant divided by it. 0.5 m/s²
+    /// (chosen: a hand moving a board changes its speed by ~1 m/s and back within the 3 s;
+    /// a car braking at 2–3 m/s² exceeds it, which is what the down-weighting and the gate
+    /// below are for).
+    pub motion_sigma_m_s2: f64,
+    /// Above this | |f̄| − g | of the low-passed specific force, it is rejected as
+    /// accelerated, fraction of g: 0.3 g — a second-long mean acceleration of 3 m/s² is a
+    /// vehicle or a throw, not a hand, and would tilt the apparent vertical by up to 17°.
+    /// Below it, the deviation itself is added to the noise (down-weighting).
+    pub reject_fraction: f64,
+}
+
+impl Default for GravitySettings {
+    fn default() -> Self {
+        Self {
+            time_constant_s: 1.0,
+            motion_sigma_m_s2: 0.5,
+            reject_fraction: 0.3,
+        }
+    }
+}
+
+/// Everything the filter needs to be told.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterSettings {
+    pub noise: NoiseSource,
+    /// Rate of the covariance propagation and the aiding updates, Hz. The nominal state runs
+    /// at every sample; the covariance moves much slower than the attitude, so propagating it
+    /// every 20 ms over the summed interval costs a tenth at 500 Hz and changes the gains by
+    /// well under a percent (the bench and `eskf`'s tests measure both).
+    pub epoch_hz: f64,
+    pub gravity: GravitySettings,
+    pub mag: MagSettings,
+    /// 1 σ of a zero-velocity update, m/s: a board on a table moves by far less than 1 mm/s;
+    /// 0.01 m/s leaves room for a hand-held pause the detector took for rest.
+    pub zero_velocity_sigma_m_s: f64,
+    /// Velocity σ beyond which the velocity counts as lost, m/s: 0.5 m/s — the speed a
+    /// tilt error of 3° builds in a second of free inertial navigation, where the
+    /// small-angle model of the attitude error has already been left behind.
+    pub velocity_lost_sigma_m_s: f64,
+    /// Unmodelled rate at rest, rad/s, added to the zero-rate update's noise: the Earth's
+    /// rotation (7.3e-5 rad/s = 15 °/h), which this flat-Earth filter does not model.
+    pub zero_rate_floor_rad_s: f64,
+    /// Heading at Initialize from the magnetometer (magnetic north) where the source has one;
+    /// else the seed's declaration: the long axis points north.
+    pub heading_from_mag: bool,
+    /// 1 σ of a declared heading, rad (2°: a board set down by eye along a line).
+    pub declared_heading_sigma_rad: f64,
+    /// 1 σ of the gyro and accelerometer bias left at Initialize (after the Null, if any).
+    pub initial_gyro_bias_rad_s: f64,
+    pub initial_accel_bias_m_s2: f64,
+    /// Gyro scale-factor uncertainty, fraction: the attitude error a rotation leaves (1 % of
+    /// the angle turned for 1 %). A scale error is constant over a turn, not white noise, so
+    /// it enters the covariance as a random walk in the angle turned with a 1 rad
+    /// correlation: variance σ²·|Δθ|·1 rad per interval, which over a turn of 1 rad gives
+    /// the (σ·Δθ)² of a constant error.
+    pub gyro_scale_sigma: f64,
+    /// Full scale of the sensors, rad/s and m/s², for the saturation check (None: unknown).
+    pub gyro_full_scale_rad_s: Option<f64>,
+    pub accel_full_scale_m_s2: Option<f64>,
+}
+
+/// Geometric centre (in log time) of a flicker band: the correlation time of the one
+/// Gauss–Markov process that stands for the board's several (see `assets/board.toml`).
+fn band_centre_s((lo, hi): (f64, f64)) -> f64 {
+    (lo * hi).sqrt()
+}
+
+impl FilterSettings {
+    /// From a board description: per kind, the largest figure of the parts on its three axes
+    /// (the filter's noise is isotropic; the worse part bounds it).
+    pub fn from_board(board: &BoardDescription) -> Self {
+        let worst = |kind: PartKind, f: &dyn Fn(&crate::board::PartErrors) -> f64| {
+            CHANNELS
+                .iter()
+                .map(|&c| board.part_errors(c))
+                .filter(|p| p.kind == kind)
+                .map(f)
+                .fold(0.0, f64::max)
+        };
+        let band = |kind: PartKind| {
+            CHANNELS
+                .iter()
+                .map(|&c| board.part_errors(c))
+                .find(|p| p.kind == kind)
+                .map_or(100.0, |p| band_centre_s(p.bias_correlation_s))
+        };
+        let g = PartKind::Gyro;
+        let a = PartKind::Accelerometer;
+        let noise = ProcessNoise {
+            gyro_rad_s_rt_hz: worst(g, &|p| p.noise_density_si_per_sqrt_hz),
+            accel_m_s2_rt_hz: worst(a, &|p| p.noise_density_si_per_sqrt_hz),
+            gyro_bias_rad_s: worst(g, &|p| p.bias_instability_si),
+            gyro_bias_tau_s: band(g),
+            accel_bias_m_s2: worst(a, &|p| p.bias_instability_si),
+            accel_bias_tau_s: band(a),
+        };
+        Self {
+            noise: NoiseSource::Given(noise),
+            // After the seed's Null the biases left are the wander since (≈ its σ).
+            initial_gyro_bias_rad_s: noise.gyro_bias_rad_s,
+            initial_accel_bias_m_s2: noise.accel_bias_m_s2,
+            // Sensitivity error after the seed's calibration plus the nonlinearity.
+            gyro_scale_sigma: worst(g, &|p| {
+                p.sensitivity_error_range
+                    .0
+                    .abs()
+                    .max(p.sensitivity_error_range.1.abs())
+                    + p.nonlinearity
+            }),
+            gyro_full_scale_rad_s: Some(worst(g, &|p| p.full_scale_si.unwrap_or(f64::INFINITY)))
+                .filter(|v| v.is_finite()),
+            accel_full_scale_m_s2: Some(worst(a, &|p| p.full_scale_si.unwrap_or(f64::INFINITY)))
+                .filter(|v| v.is_finite()),
+            ..Self::for_unknown_imu()
+        }
+    }
+
+    /// For a log or a serial IMU without a board description.
+    ///
+    /// The bias figures are those of a consumer MEMS IMU (chosen from the datasheets of the
+    /// parts such logs come from — InvenSense ICM-20948, Bosch BMI160/BMI088, ST LSM6DSO:
+    /// gyro in-run bias stability 2–10 °/h, accelerometer 0.04–0.1 mg — taken at the
+    /// pessimistic end and doubled for the temperature changes of a handled board): gyro
+    /// 0.005 °/s, accelerometer 0.2 mg, both over 100 s. The white-noise floors are the best
+    /// of those datasheets (gyro 0.004 °/s/√Hz, accelerometer 70 µg/√Hz): a rest window
+    /// quieter than that is a filtered or quantised log, not a better sensor.
+    pub fn for_unknown_imu() -> Self {
+        let g = STANDARD_GRAVITY_M_S2;
+        let bias = ProcessNoise {
+            gyro_rad_s_rt_hz: 0.0,
+            accel_m_s2_rt_hz: 0.0,
+            gyro_bias_rad_s: 0.005f64.to_radians(),
+            gyro_bias_tau_s: 100.0,
+            accel_bias_m_s2: 0.2e-3 * g,
+            accel_bias_tau_s: 100.0,
+        };
+        let floor = ProcessNoise {
+            gyro_rad_s_rt_hz: 0.004f64.to_radians(),
+            accel_m_s2_rt_hz: 70e-6 * g,
+            ..bias
+        };
+        Self {
+            noise: NoiseSource::MeasuredAtRest { bias, floor },
+            epoch_hz: 50.0,
+            gravity: GravitySettings::default(),
+            mag: MagSettings::default(),
+            zero_velocity_sigma_m_s: 0.01,
+            velocity_lost_sigma_m_s: 0.5,
+            zero_rate_floor_rad_s: 7.3e-5,
+            heading_from_mag: true,
+            declared_heading_sigma_rad: 2f64.to_radians(),
+            // What a 1 s rest window leaves of the gyro offset (noise and the wander), and an
+            // accelerometer zero offset of a few mg that no level Null removed.
+            initial_gyro_bias_rad_s: 0.05f64.to_radians(),
+            initial_accel_bias_m_s2: 5e-3 * g,
+            // Consumer gyros: ±1–3 % sensitivity tolerance after factory trim (the datasheets
+            // above); 2 %.
+            gyro_scale_sigma: 0.02,
+            gyro_full_scale_rad_s: None,
+            accel_full_scale_m_s2: None,
+        }
+    }
+}

@@ -1,0 +1,100 @@
+//! The navigation's front end, run once per record whatever modes follow: the sensor model
+//! (temperature compensation, null offsets, ticks → SI), the Null's averaging, and the watch
+//! on the converter's rails (seed §5.3.2, the first stage of `f_handle_Buf()`).
+
+use super::NavEvent;
+use super::nulling::Nuller;
+use super::sensor_model::SensorModel;
+use crate::board::{BoardSpec, CHANNEL_COUNT, CHANNELS};
+use crate::consts::STANDARD_GRAVITY_M_S2;
+use crate::sample::{RawSample, Reading, SiSample};
+use nalgebra::Vector3;
+
+pub struct FrontEnd {
+    sensors: SensorModel,
+    nuller: Nuller,
+    /// Whether a Null assumes the board level (the seed's procedure) or only still.
+    level_null: bool,
+    /// The last Null's means in the corrected units (specific force, rate).
+    null_means: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// The converter's top code, and the channels already reported at a rail.
+    max_ticks: u16,
+    at_rail_reported: [bool; CHANNEL_COUNT],
+}
+
+impl FrontEnd {
+    pub fn new(board: BoardSpec, level_null: bool) -> Self {
+        let max_ticks = board.adc.max_ticks();
+        Self {
+            sensors: SensorModel::new(board),
+            nuller: Nuller::default(),
+            level_null,
+            null_means: None,
+            max_ticks,
+            at_rail_reported: [false; CHANNEL_COUNT],
+        }
+    }
+
+    pub fn nulling(&self) -> bool {
+        self.nuller.is_active()
+    }
+
+    pub fn temp_ref_c(&self) -> Option<f64> {
+        self.sensors.temp_ref_c()
+    }
+
+    /// The last Null's mean specific force and rate, as the records now read them.
+    pub fn null_means(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        self.null_means
+    }
+
+    pub fn null_start(&mut self) -> NavEvent {
+        self.nuller.start();
+        NavEvent::NullStarted
+    }
+
+    pub fn null_toggle_is_stop(&self) -> bool {
+        self.nuller.is_active()
+    }
+
+    pub fn null_stop(&mut self) -> NavEvent {
+        match self.nuller.finish() {
+            Some(r) => {
+                let level = self.level_null.then_some(STANDARD_GRAVITY_M_S2);
+                self.sensors.adopt_null(&r.means, level);
+                self.null_means = Some(self.sensors.corrected_means(&r.means));
+                NavEvent::NullFinished {
+                    samples: r.samples,
+                    offsets: self.sensors.null_offsets(),
+                }
+            }
+            None => NavEvent::NullEmpty,
+        }
+    }
+
+    /// One record to SI, averaged into a running Null.
+    pub fn process(&mut self, reading: &Reading, events: &mut Vec<NavEvent>) -> SiSample {
+        if let Reading::Ticks(raw) = reading {
+            self.watch_rails(raw, events);
+        }
+        if self.nuller.is_active() {
+            let channels = self.sensors.null_channels(reading);
+            self.nuller.add(&channels);
+        }
+        self.sensors.to_si(reading)
+    }
+
+    /// Report each channel the first time it reads a rail: a clipped channel's SI value is
+    /// wrong from then on, and nothing else would say so.
+    fn watch_rails(&mut self, raw: &RawSample, events: &mut Vec<NavEvent>) {
+        for (k, &ticks) in raw.ticks.iter().enumerate() {
+            if (ticks == 0 || ticks >= self.max_ticks) && !self.at_rail_reported[k] {
+                self.at_rail_reported[k] = true;
+                events.push(NavEvent::AtRail {
+                    channel: CHANNELS[k].name(),
+                    ticks,
+                });
+            }
+        }
+    }
+}
