@@ -196,6 +196,7 @@ pub fn run_session(
         &description,
         truth,
         &modes,
+        nav_settings.cockpit,
     ) {
         Ok(logger) => logger,
         Err(e) => {

@@ -213,6 +213,21 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         _ => outln!("  peak memory        unavailable (no /proc/self/status)"),
     }?;
 
+    // The baseline in the same bench run: the same hour with the levelling alone (the seed's
+    // navigation; the filter off), into a scratch file.
+    let baseline_path = tmp.path().join("bench-levelling.rrd");
+    let baseline_target =
+        crate::viz::sink::resolve(&crate::viz::sink::SinkRequest::Save(baseline_path.clone()))?;
+    let mut baseline_args = run_args(args.rate, duration_s, baseline_path);
+    baseline_args.nav.filter = crate::cli::OnOff::Off;
+    let started = Instant::now();
+    app::run(&baseline_args, baseline_target, &Shutdown::default(), false)?;
+    let baseline_s = started.elapsed().as_secs_f64();
+    outln!(
+        "  levelling alone    {baseline_s:8.2} s   (the same hour with the filter off; both modes ×{:.2} of it)",
+        wall_s / baseline_s
+    )?;
+
     if !args.no_replay {
         replay(args, duration_s, wall_s, tmp.path())?;
     }

@@ -591,6 +591,7 @@ mod tests {
             "test",
             false,
             &[crate::nav::ModeId::Levelling],
+            crate::nav::ModeId::Levelling,
         )
         .unwrap();
         let source = Unplugged {

@@ -72,13 +72,18 @@ pub fn default_blueprint(channels: RawChannels, truth: bool, modes: &[ModeId]) -
         overlay(&format!("Bank (°){vs_true}"), paths::BANK, truth),
         overlay(&format!("Pitch (°){vs_true}"), paths::PITCH, truth),
         overlay(&format!("Heading (°){vs_true}"), paths::HEADING, truth),
-        overlay("Gyro bias (°/s)", paths::GYRO_BIAS, false),
+        overlay("Gyro bias (°/s)", paths::GYRO_BIAS, truth),
     ];
     if modes.contains(&ModeId::Filter) {
-        nav_tabs.push(series(
-            "Accelerometer bias (m/s²)",
-            &["nav/filter/accel_bias_m_s2"],
-        ));
+        let mut accel = vec![mode_path(ModeId::Filter, paths::ACCEL_BIAS)];
+        if truth {
+            accel.push(truth_path(paths::ACCEL_BIAS));
+        }
+        nav_tabs.push(
+            TimeSeriesView::new("Accelerometer bias (m/s²)")
+                .with_contents(accel)
+                .into(),
+        );
         nav_tabs.push(series(
             "Filter σ (attitude °, position m)",
             &[
@@ -88,9 +93,12 @@ pub fn default_blueprint(channels: RawChannels, truth: bool, modes: &[ModeId]) -
         ));
         nav_tabs.push(series(
             "Aid sources: accepted / rejected, rest, disturbance",
-            &["nav/filter/aid/*/accepted", "nav/filter/state/**"],
+            &[paths::NAV_FILTER_LANES],
         ));
-        nav_tabs.push(series("Innovations", &["nav/filter/aid/*/innovation"]));
+        nav_tabs.push(series(
+            "Innovations",
+            &["nav/filter/aid/*/innovation", paths::NAV_FILTER_TEST_RATIO],
+        ));
     }
     nav_tabs.push(series("Levelling", &["nav/levelling/**"]));
     let nav = Tabs::new(nav_tabs);

@@ -159,7 +159,6 @@ const FLUSHES_PER_SYNC: u64 = 4;
 /// The board: 16 × 24 × 4 cm (long axis y), solid for the estimate, wireframe for truth.
 const BOARD_HALF_SIZE_M: [f32; 3] = [0.08, 0.12, 0.02];
 
-const ESTIMATED_RGBA: u32 = 0xffa020ff;
 const TRUE_RGBA: u32 = 0x40d070ff;
 const GPS_RGBA: u32 = 0x40c0ffff;
 /// The attitude view's level reference: a quiet grey, so the boards stand out.
@@ -212,7 +211,14 @@ impl RerunLogger {
         description: &str,
         truth: bool,
         modes: &[ModeId],
+        cockpit: ModeId,
     ) -> Result<Self> {
+        // The boards are drawn in the colour of the mode the Cockpit follows.
+        let board_rgba = mode_rgba(if modes.contains(&cockpit) {
+            cockpit
+        } else {
+            ModeId::Levelling
+        });
         rec.log_static(paths::WORLD, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
         use cockpit::{DRAW_ORDER_FILL, DRAW_ORDER_FRAME, DRAW_ORDER_SYMBOLS};
         let frame_labels = paths::HORIZON_STATIC_LABELS;
@@ -243,7 +249,7 @@ impl RerunLogger {
         rec.log_static(
             paths::BOARD_BOX,
             &rerun::Boxes3D::from_half_sizes([half])
-                .with_colors([ESTIMATED_RGBA])
+                .with_colors([board_rgba])
                 .with_fill_mode(rerun::FillMode::Solid),
         )?;
         rec.log_static(paths::BOARD, &rerun::TransformAxes3D::new(0.2))?;
@@ -252,7 +258,7 @@ impl RerunLogger {
             &rec,
             paths::ATTITUDE_BOARD_BOX,
             paths::ATTITUDE_BOARD_NOSE,
-            [ESTIMATED_RGBA, 0xffffffff],
+            [board_rgba, 0xffffffff],
             true,
         )?;
         // The true board's box is logged with the first truth: sources without truth (a log,
@@ -461,7 +467,10 @@ impl RerunLogger {
         // recording without commands) is plotted as it comes.
         self.null_seen |= s.nulling;
         let hidden = s.nulling || (self.null_seen && !s.initialized);
-        let truth = truth_angles.as_ref().zip(truth_position);
+        let truth = truth_angles
+            .as_ref()
+            .zip(truth_position)
+            .map(|(a, p)| (a, p, r.truth.and_then(|t| t.sensor_bias)));
         self.nav.push(t_s, s, truth, hidden);
         Ok(())
     }

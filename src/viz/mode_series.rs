@@ -9,6 +9,7 @@ use super::paths::{self, mode_path, truth_path};
 use crate::attitude::EulerAngles;
 use crate::nav::filter::aid::AidKind;
 use crate::nav::{ModeId, NavState};
+use crate::sample::SensorBias;
 use anyhow::Result;
 use nalgebra::Vector3;
 use rerun::RecordingStream;
@@ -21,6 +22,20 @@ pub fn mode_rgba(mode: ModeId) -> u32 {
     }
 }
 const FILTER_BAND_RGBA: u32 = 0x3aa0ff70;
+/// The filter's timeline lanes, bottom up: states, then one per aid source (in
+/// `AidKind::ALL` order).
+const LANES: [(&str, usize); 7] = [
+    ("sensor saturated or stuck", 0),
+    ("magnetic disturbance", 1),
+    ("at rest", 2),
+    ("gravity accepted", 3),
+    ("mag heading accepted", 4),
+    ("zero velocity accepted", 5),
+    ("zero rate accepted", 6),
+];
+const LANE_RGBA: [u32; 7] = [
+    0xffff40ff, 0xff4040ff, 0x40d0d0ff, 0x40d070ff, 0xd050e0ff, 0x4090ffff, 0xffa020ff,
+];
 pub const TRUE_RGBA: u32 = 0x40d070ff;
 /// East, north, up, norm — a mode's own shade of each.
 fn enu_rgba(mode: ModeId) -> [u32; 4] {
@@ -48,10 +63,50 @@ struct ModeSeries {
     heading_unwrapped_deg: Option<f64>,
 }
 
+/// The simulator's true sensor biases as the navigation sees them: the bias now minus its mean
+/// over the last Null (what the Null removed), beside the modes' estimates.
+struct TruthBias {
+    series: SeriesList,
+    null_sum: (Vector3<f64>, Vector3<f64>, u64),
+    null_mean: Option<(Vector3<f64>, Vector3<f64>)>,
+    was_nulling: bool,
+}
+
+impl TruthBias {
+    fn push(&mut self, t_s: f64, nulling: bool, initialized: bool, bias: Option<SensorBias>) {
+        let Some(b) = bias else { return };
+        if nulling {
+            if !self.was_nulling {
+                self.null_sum = (Vector3::zeros(), Vector3::zeros(), 0);
+            }
+            self.null_sum.0 += b.gyro_rad_s;
+            self.null_sum.1 += b.accel_m_s2;
+            self.null_sum.2 += 1;
+        } else if self.was_nulling && self.null_sum.2 > 0 {
+            let n = self.null_sum.2 as f64;
+            self.null_mean = Some((self.null_sum.0 / n, self.null_sum.1 / n));
+        }
+        self.was_nulling = nulling;
+        // Before and during the first Null the raw bias (degrees per second, tenths of g)
+        // would stretch the plot's axis past the residuals the modes estimate: a gap until it
+        // ends (a run that initialises without a Null shows the raw bias, which it then has).
+        let gap = (Vector3::repeat(f64::NAN), Vector3::repeat(f64::NAN));
+        let (g, a) = match self.null_mean {
+            _ if nulling => gap,
+            Some((g0, a0)) => (b.gyro_rad_s - g0, b.accel_m_s2 - a0),
+            None if initialized => (b.gyro_rad_s, b.accel_m_s2),
+            None => gap,
+        };
+        let g = g.map(f64::to_degrees);
+        self.series.push(t_s, &[g.as_slice(), a.as_slice()]);
+    }
+}
+
 /// Every mode's series, the truth's, and the filter's diagnostics.
 pub struct NavSeries {
     modes: Vec<ModeSeries>,
     truth: Option<(SeriesList, Option<f64>)>,
+    truth_bias: TruthBias,
     filter: Option<SeriesList>,
     levelling: SeriesList,
 }
@@ -168,6 +223,33 @@ impl NavSeries {
                 heading_unwrapped_deg: None,
             });
         }
+        let bias_names = |axes_: &[&str]| -> Vec<String> {
+            axes_.iter().map(|a| format!("{a} (true)")).collect()
+        };
+        let true_shades = [0x80ff80ff, 0x40c040ff, 0x208020ff];
+        if truth {
+            names(
+                rec,
+                &truth_path(paths::GYRO_BIAS),
+                &bias_names(&["x", "y", "z"]),
+                &true_shades,
+            )?;
+            names(
+                rec,
+                &truth_path(paths::ACCEL_BIAS),
+                &bias_names(&["x", "y", "z"]),
+                &true_shades,
+            )?;
+        }
+        let truth_bias = TruthBias {
+            series: SeriesList::new(vec![
+                (truth_path(paths::GYRO_BIAS), 3),
+                (truth_path(paths::ACCEL_BIAS), 3),
+            ]),
+            null_sum: (Vector3::zeros(), Vector3::zeros(), 0),
+            null_mean: None,
+            was_nulling: false,
+        };
         let truth = if truth {
             for (leaf, angle) in [
                 (paths::BANK, "bank"),
@@ -206,54 +288,30 @@ impl NavSeries {
                 &s(&["east", "north", "up"]),
                 &enu_rgba(ModeId::Filter)[..3],
             )?;
-            names(
-                rec,
-                paths::NAV_FILTER_AT_REST,
-                &s(&["at rest"]),
-                &[0x40d0d0ff],
-            )?;
-            names(
-                rec,
-                paths::NAV_FILTER_MAG_DISTURBED,
-                &s(&["magnetic disturbance"]),
-                &[0xff4040ff],
-            )?;
-            names(
-                rec,
-                paths::NAV_FILTER_SENSOR_FAULT,
-                &s(&["sensor saturated or stuck"]),
-                &[0xffff40ff],
-            )?;
+            // One lane per flag, so seven 1/0 lines do not lie on top of each other: lane k
+            // reads k (no) or k + 0.8 (yes), a gap where the source was not tried.
+            let lanes: Vec<String> = LANES
+                .iter()
+                .map(|(name, k)| format!("{name} (lane {k})"))
+                .collect();
+            names(rec, paths::NAV_FILTER_LANES, &lanes, &LANE_RGBA)?;
+            let kinds: Vec<String> = AidKind::ALL.iter().map(|k| k.name().to_string()).collect();
+            names(rec, paths::NAV_FILTER_TEST_RATIO, &kinds, &LANE_RGBA[3..])?;
             let mut entities = vec![
                 (paths::NAV_FILTER_ATTITUDE_SIGMA.to_string(), 3),
                 (paths::NAV_FILTER_POSITION_SIGMA.to_string(), 3),
-                (paths::NAV_FILTER_AT_REST.to_string(), 1),
-                (paths::NAV_FILTER_MAG_DISTURBED.to_string(), 1),
-                (paths::NAV_FILTER_SENSOR_FAULT.to_string(), 1),
+                (paths::NAV_FILTER_LANES.to_string(), LANES.len()),
+                (paths::NAV_FILTER_TEST_RATIO.to_string(), AidKind::ALL.len()),
             ];
             for kind in AidKind::ALL {
-                let base = format!("{}/{}", paths::NAV_FILTER_AID, kind.name());
+                let entity = format!("{}/{}/innovation", paths::NAV_FILTER_AID, kind.name());
                 names(
                     rec,
-                    &format!("{base}/innovation"),
+                    &entity,
                     &s(&["1", "2", "3"]),
                     &enu_rgba(ModeId::Filter)[..3],
                 )?;
-                names(
-                    rec,
-                    &format!("{base}/test_ratio"),
-                    &s(&["y'S⁻¹y"]),
-                    &[0xe0e0e0ff],
-                )?;
-                names(
-                    rec,
-                    &format!("{base}/accepted"),
-                    &s(&["accepted (1) / rejected (0)"]),
-                    &[0x40d070ff],
-                )?;
-                entities.push((format!("{base}/innovation"), 3));
-                entities.push((format!("{base}/test_ratio"), 1));
-                entities.push((format!("{base}/accepted"), 1));
+                entities.push((entity, 3));
             }
             Some(SeriesList::new(entities))
         } else {
@@ -279,6 +337,7 @@ impl NavSeries {
         Ok(Self {
             modes: list,
             truth,
+            truth_bias,
             filter,
             levelling,
         })
@@ -290,9 +349,12 @@ impl NavSeries {
         &mut self,
         t_s: f64,
         s: &NavState,
-        truth: Option<(&EulerAngles, Vector3<f64>)>,
+        truth: Option<(&EulerAngles, Vector3<f64>, Option<SensorBias>)>,
         hidden: bool,
     ) {
+        if let Some((_, _, bias)) = truth {
+            self.truth_bias.push(t_s, s.nulling, s.initialized, bias);
+        }
         let deg = |v: Vector3<f64>| [v.x.to_degrees(), v.y.to_degrees(), v.z.to_degrees()];
         for m in &mut self.modes {
             let sol = s.solution(m.mode).filter(|_| !hidden);
@@ -336,7 +398,7 @@ impl NavSeries {
             let v = sol.velocity_world_m_s;
             let p = sol.position_world_m;
             let err = match truth {
-                Some((_, tp)) if s.initialized => {
+                Some((_, tp, _)) if s.initialized => {
                     let e = p - tp;
                     [e.x, e.y, e.z, e.norm()]
                 }
@@ -381,7 +443,7 @@ impl NavSeries {
             m.series.push(t_s, &rows);
             let _ = deg;
         }
-        if let (Some((series, unwrapped)), Some((a, _))) = (self.truth.as_mut(), truth) {
+        if let (Some((series, unwrapped)), Some((a, _, _))) = (self.truth.as_mut(), truth) {
             let h = unwrap_deg(*unwrapped, a.heading_rad.to_degrees());
             *unwrapped = Some(h);
             series.push(
@@ -407,27 +469,31 @@ impl NavSeries {
                 .map(nan)
             });
             let d = &f.diagnostics;
-            let flags = [
-                [nan(f64::from(u8::from(d.at_rest)))],
-                [nan(f64::from(u8::from(d.mag_disturbed)))],
-                [nan(f64::from(u8::from(d.sensor_fault)))],
+            let lane = |k: f64, yes: Option<bool>| match yes {
+                Some(y) if on => k + if y { 0.8 } else { 0.0 },
+                _ => f64::NAN,
+            };
+            let status = |a: &crate::nav::filter::aid::AidRecord| match a.status {
+                crate::nav::filter::aid::AidStatus::Idle => None,
+                st => Some(!st.is_rejected()),
+            };
+            let mut lanes = [
+                lane(0.0, Some(d.sensor_fault)),
+                lane(1.0, Some(d.mag_disturbed)),
+                lane(2.0, Some(d.at_rest)),
+                0.0,
+                0.0,
+                0.0,
+                0.0,
             ];
-            let aid_rows: Vec<([f64; 3], [f64; 1], [f64; 1])> = d
-                .aids
-                .iter()
-                .map(|a| {
-                    (
-                        a.innovation.map(nan),
-                        [nan(a.test_ratio)],
-                        [nan(a.status.as_plot_value())],
-                    )
-                })
-                .collect();
-            let mut rows: Vec<&[f64]> = vec![&att, &pos, &flags[0], &flags[1], &flags[2]];
-            for (i, r, acc) in &aid_rows {
+            for (k, a) in d.aids.iter().enumerate() {
+                lanes[3 + k] = lane((3 + k) as f64, status(a));
+            }
+            let ratios = d.aids.map(|a| nan(a.test_ratio));
+            let innovations = d.aids.map(|a| a.innovation.map(nan));
+            let mut rows: Vec<&[f64]> = vec![&att, &pos, &lanes, &ratios];
+            for i in &innovations {
                 rows.push(i);
-                rows.push(r);
-                rows.push(acc);
             }
             series.push(t_s, &rows);
         }
@@ -448,6 +514,7 @@ impl NavSeries {
         if let Some((t, _)) = self.truth.as_mut() {
             t.flush(rec)?;
         }
+        self.truth_bias.series.flush(rec)?;
         if let Some(f) = self.filter.as_mut() {
             f.flush(rec)?;
         }

@@ -62,11 +62,11 @@ pub const NAV_LEVELLING_TILT: &str = "nav/levelling/tilt_error_deg";
 pub const NAV_FILTER_ATTITUDE_SIGMA: &str = "nav/filter/attitude_sigma_deg";
 /// The filter's 1 σ of position (east, north, up), m.
 pub const NAV_FILTER_POSITION_SIGMA: &str = "nav/filter/position_sigma_m";
-/// Rest detector (1 still, 0 moving) and magnetic disturbance (1 disturbed) on the timeline.
-pub const NAV_FILTER_AT_REST: &str = "nav/filter/state/at_rest";
-pub const NAV_FILTER_MAG_DISTURBED: &str = "nav/filter/state/mag_disturbed";
-pub const NAV_FILTER_SENSOR_FAULT: &str = "nav/filter/state/sensor_fault";
-/// Aid sources: `nav/filter/aid/<kind>/{innovation,test_ratio,accepted}`.
+/// The filter's states and aid decisions on the timeline, one lane each (see `mode_series`).
+pub const NAV_FILTER_LANES: &str = "nav/filter/lanes";
+/// Each aid source's normalised innovation squared, the χ² gate's statistic.
+pub const NAV_FILTER_TEST_RATIO: &str = "nav/filter/aid/test_ratio";
+/// Aid sources' innovations: `nav/filter/aid/<kind>/innovation`.
 pub const NAV_FILTER_AID: &str = "nav/filter/aid";
 
 /// `nav/<mode>/<leaf>`.

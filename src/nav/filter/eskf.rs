@@ -165,8 +165,11 @@ pub fn update<const M: usize>(
 ) -> ErrorVector {
     let pht = *p * h.transpose();
     let k = pht * s_inv;
-    let ikh = Cov::identity() - k * h;
-    *p = ikh * *p * ikh.transpose() + k * r * k.transpose();
+    // (I − KH) P (I − KH)ᵀ evaluated through the rank-M structure of KH: X = P − K(HP), then
+    // X (I − KH)ᵀ = X − (XHᵀ)Kᵀ — the same expression, a fifth of the operations of two
+    // dense 15 × 15 products.
+    let x = *p - k * (h * *p);
+    *p = x - (x * h.transpose()) * k.transpose() + k * r * k.transpose();
     symmetrise(p);
     k * y
 }
@@ -184,6 +187,28 @@ mod tests {
             accel_bias_m_s2: 1e-2,
             accel_bias_tau_s: 100.0,
         }
+    }
+
+    #[test]
+    fn the_joseph_update_equals_its_dense_form() {
+        let a = Cov::from_fn(|i, j| {
+            ((i * 5 + j * 3) % 7) as f64 * 0.02 + if i == j { 1.0 } else { 0.0 }
+        });
+        let p0 = a * a.transpose();
+        let mut h = SMatrix::<f64, 3, N>::zeros();
+        h.fixed_view_mut::<3, 3>(0, ATT)
+            .copy_from(&skew(&Vector3::new(0.0, 0.0, 9.8)));
+        h.fixed_view_mut::<3, 3>(0, BA)
+            .copy_from(&Matrix3::identity());
+        let r = Matrix3::identity() * 0.3;
+        let y = Vector3::new(0.1, -0.2, 0.05);
+        let (_, s_inv) = innovation(&p0, &h, &r, &y).unwrap();
+        let mut p = p0;
+        update(&mut p, &h, &r, &y, &s_inv);
+        let k = p0 * h.transpose() * s_inv;
+        let ikh = Cov::identity() - k * h;
+        let dense = ikh * p0 * ikh.transpose() + k * r * k.transpose();
+        assert!((p - dense).norm() < 1e-12 * dense.norm());
     }
 
     #[test]

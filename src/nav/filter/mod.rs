@@ -612,10 +612,13 @@ impl Filter {
         self.plumb.force_world = turn * self.plumb.force_world;
         self.plumb.world_from_body =
             turn.to_rotation_matrix().into_inner() * self.plumb.world_from_body;
+        // G is the identity but for its attitude block: G P Gᵀ changes the attitude rows and
+        // columns only.
         let g = Matrix3::identity() + skew(&dtheta) * 0.5;
-        let mut reset = Cov::identity();
-        reset.fixed_view_mut::<3, 3>(ATT, ATT).copy_from(&g);
-        self.p = reset * self.p * reset.transpose();
+        let rows = g * self.p.fixed_view::<3, N>(ATT, 0);
+        self.p.fixed_view_mut::<3, N>(ATT, 0).copy_from(&rows);
+        let cols = self.p.fixed_view::<N, 3>(0, ATT) * g.transpose();
+        self.p.fixed_view_mut::<N, 3>(0, ATT).copy_from(&cols);
         eskf::symmetrise(&mut self.p);
         // The previous sample's corrected rate carries the old gyro bias; the next interval's
         // two-sample step starts from the corrected one.
