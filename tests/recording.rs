@@ -1263,9 +1263,9 @@ fn on_the_broad_trials_the_filter_beats_madgwick_on_every_trial_and_the_levellin
         mean[2] += l.inclination_deg / 5.0;
         mean[3] += l.heading_deg / 5.0;
     }
-    // What the filter reaches today (0.87° / 1.38°), held as a regression bar; VQF's
-    // 0.62° inclination is not reached yet (README, "Accuracy").
-    assert!(mean[0] < 0.95, "mean inclination {:.2}°", mean[0]);
+    // What the filter reaches today (0.68° / 1.38°), held as a regression bar; VQF's
+    // 0.62° inclination is not reached yet (README, "The Kalman filter").
+    assert!(mean[0] < 0.72, "mean inclination {:.2}°", mean[0]);
     assert!(
         mean[0] < 0.5 * mean[2],
         "filter {:.2}° vs levelling {:.2}°",

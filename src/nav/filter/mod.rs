@@ -427,6 +427,17 @@ impl Filter {
             return;
         };
         let dt = (imu.t_s - t0).max(0.0);
+        // A sample is either the rate at its instant (an analog gyro sampled by a DAQ: the two
+        // samples of an interval both count, trapezoid and coning term) or the rate averaged
+        // over the interval that ends at it (a digital MEMS IMU's decimation filter): then the
+        // interval turns by that sample's rate alone — half a sample earlier than the
+        // trapezoid, 1.8 ms at 285 Hz, which at the 600 °/s of a swung hand is a degree.
+        let (rate0, accel0) = if self.settings.rate_is_interval_mean {
+            let accel = strapdown::accel_world_m_s2(&self.world_from_body, &force);
+            (rate, accel)
+        } else {
+            (rate0, accel0)
+        };
         self.world_from_body = strapdown::quaternion_step(&self.world_from_body, &rate0, &rate, dt);
         let force_world = self.world_from_body * force;
         let accel = force_world + strapdown::gravity_world_m_s2();
@@ -702,12 +713,16 @@ impl Filter {
         h.fixed_view_mut::<3, 3>(0, BA)
             .copy_from(&self.plumb.world_from_body);
         // The low-pass averages white noise over 2τ (a first-order low-pass's noise
-        // bandwidth), the acceleration a moving board hides, and the one it shows
-        // (down-weighting: a board that accelerates a little counts for less).
+        // bandwidth), plus the acceleration a moving board hides. The deviation itself is not
+        // added: the mean of a vector that turned in the window (the attitude's own error
+        // changing within it) is shorter than the vector, so | |f̄| − g | grows with exactly
+        // the attitude errors this update is there to remove — weighting by it would discard
+        // the corrections when they matter most (measured on BROAD: 0.68° with the gate
+        // alone, 0.78° with the deviation added). Only an acceleration beyond the gate
+        // rejects the window.
         let tau = gs.time_constant_s;
-        let sigma2 = self.noise.accel_m_s2_rt_hz.powi(2) / (2.0 * tau)
-            + gs.motion_sigma_m_s2.powi(2)
-            + deviation.powi(2);
+        let sigma2 =
+            self.noise.accel_m_s2_rt_hz.powi(2) / (2.0 * tau) + gs.motion_sigma_m_s2.powi(2);
         // One low-pass value carries 2τ of data; updating with it every epoch would count the
         // same data 2τ/epoch times. Spreading its information over those epochs (R times
         // 2τ/epoch) keeps the filter's confidence what one independent measurement per 2τ

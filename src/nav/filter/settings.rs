@@ -42,7 +42,7 @@ pub struct GravitySettings {
     /// Above this | |f̄| − g | of the low-passed specific force, it is rejected as
     /// accelerated, fraction of g: 0.3 g — a second-long mean acceleration of 3 m/s² is a
     /// vehicle or a throw, not a hand, and would tilt the apparent vertical by up to 17°.
-    /// Below it, the deviation itself is added to the noise (down-weighting).
+    /// Below it the χ² gate judges each update.
     pub reject_fraction: f64,
 }
 
@@ -91,6 +91,9 @@ pub struct FilterSettings {
     /// correlation: variance σ²·|Δθ|·1 rad per interval, which over a turn of 1 rad gives
     /// the (σ·Δθ)² of a constant error.
     pub gyro_scale_sigma: f64,
+    /// Whether a sample's rate is the mean over the interval ending at it (digital IMUs) rather
+    /// than the rate at its instant (the seed's analog gyros, sampled by the DAQ).
+    pub rate_is_interval_mean: bool,
     /// Full scale of the sensors, rad/s and m/s², for the saturation check (None: unknown).
     pub gyro_full_scale_rad_s: Option<f64>,
     pub accel_full_scale_m_s2: Option<f64>,
@@ -144,6 +147,7 @@ impl FilterSettings {
                     .max(p.sensitivity_error_range.1.abs())
                     + p.nonlinearity
             }),
+            rate_is_interval_mean: false,
             gyro_full_scale_rad_s: Some(worst(g, &|p| p.full_scale_si.unwrap_or(f64::INFINITY)))
                 .filter(|v| v.is_finite()),
             accel_full_scale_m_s2: Some(worst(a, &|p| p.full_scale_si.unwrap_or(f64::INFINITY)))
@@ -193,6 +197,9 @@ impl FilterSettings {
             // Consumer gyros: ±1–3 % sensitivity tolerance after factory trim (the datasheets
             // above); 2 %.
             gyro_scale_sigma: 0.02,
+            // Digital MEMS IMUs (the logs and serial devices this is for) output each sample
+            // after a decimation filter: the mean rate over the output interval.
+            rate_is_interval_mean: true,
             gyro_full_scale_rad_s: None,
             accel_full_scale_m_s2: None,
         }
