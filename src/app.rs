@@ -7,7 +7,8 @@ use crate::board::BoardDescription;
 use crate::board::description::SEED_BOARD_TOML;
 use crate::cli::{NavArgs, OnOff, OutputArgs, RunArgs, SimArgs};
 use crate::export::NavExport;
-use crate::nav::filter::FilterSettings;
+use crate::nav::filter::eskf::ProcessNoise;
+use crate::nav::filter::{FilterSettings, NoiseSource};
 use crate::nav::{NavSettings, Navigator};
 use crate::output::EventLevel;
 use crate::pipeline::{self, RunOptions, RunSummary, Shutdown};
@@ -119,14 +120,24 @@ pub fn sim_session(args: &RunArgs) -> Result<Session> {
 /// its filter measures its white noise in that rest window.
 pub fn nav_settings(nav: &NavArgs, board: &BoardDescription, seed_board: bool) -> NavSettings {
     let filter = (nav.filter == OnOff::On).then(|| {
-        if seed_board {
+        let mut f = if seed_board {
             FilterSettings::from_board(board)
         } else {
             FilterSettings::for_unknown_imu()
+        };
+        if let Some(given) = nav.imu_noise {
+            f.noise = NoiseSource::Given(ProcessNoise {
+                gyro_rad_s_rt_hz: given.gyro_deg_s_rt_hz.to_radians(),
+                accel_m_s2_rt_hz: given.accel_ug_rt_hz
+                    * 1e-6
+                    * crate::consts::STANDARD_GRAVITY_M_S2,
+                ..f.noise.bias_figures()
+            });
         }
+        f
     });
     NavSettings {
-        mechanisation: nav.attitude,
+        mechanisation: nav.attitude.mechanisation(),
         level_null: seed_board,
         filter,
         cockpit: nav.cockpit.mode(),

@@ -81,8 +81,8 @@ pub struct DriftArgs {
     pub save: Option<PathBuf>,
     /// Attitude mechanisation of every experiment: quaternion, or the seed's Euler angles (the
     /// algorithm its tables were measured with).
-    #[arg(long, value_enum, default_value_t = Mechanisation::Quaternion)]
-    pub attitude: Mechanisation,
+    #[arg(long, value_enum, default_value_t = AttitudeArg::Quaternion)]
+    pub attitude: AttitudeArg,
     /// Board description to simulate (default: the seed's board, assets/board.toml): the seed's
     /// experiments rerun with other error figures, e.g. a bias instability you have measured.
     #[arg(long, value_name = "FILE.toml")]
@@ -154,14 +154,68 @@ pub struct NavArgs {
     #[arg(long, value_enum, default_value_t = OnOff::On)]
     pub feedback: OnOff,
     /// Attitude mechanisation: quaternion, or the seed's Euler angles (singular at ±90° pitch).
-    #[arg(long, value_enum, default_value_t = Mechanisation::Quaternion)]
-    pub attitude: Mechanisation,
+    #[arg(long, value_enum, default_value_t = AttitudeArg::Quaternion)]
+    pub attitude: AttitudeArg,
     /// The error-state Kalman filter beside the seed's levelling (on), or the levelling alone.
     #[arg(long, value_enum, default_value_t = OnOff::On)]
     pub filter: OnOff,
     /// The mode the Cockpit and the 3D boards follow (the plots show every mode).
     #[arg(long, value_enum, default_value_t = CockpitMode::Filter)]
     pub cockpit: CockpitMode,
+    /// The filter's white-noise figures, GYRO,ACCEL in °/s/√Hz and µg/√Hz (a datasheet's noise
+    /// densities), e.g. 0.007,180; default: the board description's for the seed's board,
+    /// measured in the Null's rest window for any other source.
+    #[arg(long, value_name = "GYRO,ACCEL", value_parser = parse_imu_noise)]
+    pub imu_noise: Option<ImuNoise>,
+}
+
+/// White-noise densities given on the command line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImuNoise {
+    pub gyro_deg_s_rt_hz: f64,
+    pub accel_ug_rt_hz: f64,
+}
+
+fn parse_imu_noise(s: &str) -> Result<ImuNoise, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let [g, a] = parts[..] else {
+        return Err(format!(
+            "{s:?}: expected GYRO,ACCEL (°/s/√Hz, µg/√Hz), e.g. 0.007,180"
+        ));
+    };
+    let num = |v: &str, what: &str, max: f64| -> Result<f64, String> {
+        let x: f64 = v
+            .parse()
+            .map_err(|_| format!("{what} {v:?} is not a number"))?;
+        if x.is_finite() && x > 0.0 && x <= max {
+            Ok(x)
+        } else {
+            Err(format!("{what} {v} must be positive and at most {max}"))
+        }
+    };
+    Ok(ImuNoise {
+        gyro_deg_s_rt_hz: num(g, "the gyro noise (°/s/√Hz)", 10.0)?,
+        accel_ug_rt_hz: num(a, "the accelerometer noise (µg/√Hz)", 1e5)?,
+    })
+}
+
+/// `--attitude`: the levelling's mechanisation (the navigation itself knows nothing of the
+/// command line).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum AttitudeArg {
+    /// Unit quaternion with the two-sample coning algorithm (no singularity).
+    Quaternion,
+    /// The seed's Euler-angle rates, summed (singular at ±90° pitch).
+    Euler,
+}
+
+impl AttitudeArg {
+    pub fn mechanisation(self) -> Mechanisation {
+        match self {
+            AttitudeArg::Quaternion => Mechanisation::Quaternion,
+            AttitudeArg::Euler => Mechanisation::Euler,
+        }
+    }
 }
 
 /// The navigation mode the Cockpit follows.
@@ -434,9 +488,10 @@ impl RunArgs {
             },
             nav: NavArgs {
                 feedback: if feedback { OnOff::On } else { OnOff::Off },
-                attitude: Mechanisation::Quaternion,
+                attitude: AttitudeArg::Quaternion,
                 filter: OnOff::On,
                 cockpit: CockpitMode::Filter,
+                imu_noise: None,
             },
             out: OutputArgs::to_file(save),
         }

@@ -86,7 +86,7 @@ pub fn run(args: &DriftArgs) -> Result<()> {
     }
     let seeds: Vec<u64> = (1..=args.seeds).collect();
     let rates = [150.0, 300.0, 500.0];
-    let mechanisation = args.attitude;
+    let mechanisation = args.attitude.mechanisation();
     let experiment = |scenario, rate, feedback| {
         Experiment::on(board.clone(), scenario, rate, feedback).with_mechanisation(mechanisation)
     };
@@ -279,7 +279,10 @@ fn save_recordings(
         let path = dir.join(format!("{name}{suffix}.rrd"));
         let mut args = crate::cli::RunArgs::to_file(scenario, rate, None, feedback, path.clone());
         args.sim.board = board.map(std::path::Path::to_path_buf);
-        args.nav.attitude = mechanisation;
+        args.nav.attitude = match mechanisation {
+            Mechanisation::Quaternion => crate::cli::AttitudeArg::Quaternion,
+            Mechanisation::Euler => crate::cli::AttitudeArg::Euler,
+        };
         let target = crate::viz::sink::resolve(&args.out.sink_request())?;
         crate::app::run(&args, target, &crate::pipeline::Shutdown::default(), false)?;
         outln!("  {}", path.display())?;

@@ -29,7 +29,7 @@ use sensor_model::NullOffsets;
 use solution::Solution;
 
 /// Which attitude mechanisation the levelling mode runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Mechanisation {
     /// Unit quaternion with the two-sample coning algorithm (no singularity).
     Quaternion,

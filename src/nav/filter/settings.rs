@@ -21,6 +21,21 @@ pub enum NoiseSource {
     },
 }
 
+impl NoiseSource {
+    /// The bias figures in force (the white-noise ones of a measured source are its floors
+    /// until the rest window has been measured).
+    pub fn bias_figures(&self) -> ProcessNoise {
+        match *self {
+            NoiseSource::Given(n) => n,
+            NoiseSource::MeasuredAtRest { bias, floor } => ProcessNoise {
+                gyro_rad_s_rt_hz: floor.gyro_rad_s_rt_hz,
+                accel_m_s2_rt_hz: floor.accel_m_s2_rt_hz,
+                ..bias
+            },
+        }
+    }
+}
+
 /// Gravity as the plumb line.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GravitySettings {

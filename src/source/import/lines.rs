@@ -11,19 +11,30 @@ use std::io::{self, BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 const BUFFER_BYTES: usize = 1 << 16;
+
+/// A log's bytes: the file as it is, or decompressed where its name ends in `.gz` (public
+/// data sets ship gzipped CSV, the BROAD benchmark among them).
+pub fn open_log(path: &Path) -> Result<Box<dyn Read + Send>> {
+    let file = File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
+    Ok(if path.extension().is_some_and(|e| e == "gz") {
+        Box::new(flate2::read::MultiGzDecoder::new(file))
+    } else {
+        Box::new(file)
+    })
+}
 /// Longest line kept, bytes (a log line is a few hundred).
 pub const MAX_LINE_BYTES: usize = 1 << 16;
 
 /// One file's lines.
 struct FileLines {
     path: PathBuf,
-    reader: BufReader<File>,
+    reader: BufReader<Box<dyn Read + Send>>,
     buf: Vec<u8>,
 }
 
 impl FileLines {
     fn open(path: &Path) -> Result<Self> {
-        let file = File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
+        let file = open_log(path)?;
         Ok(FileLines {
             path: path.to_path_buf(),
             reader: BufReader::with_capacity(BUFFER_BYTES, file),
@@ -191,7 +202,7 @@ impl LogLines {
 
 /// Lines of a file that hold anything but blanks (what a sample count is estimated from).
 pub fn count_lines(path: &Path) -> Result<u64> {
-    let mut file = File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
+    let mut file = open_log(path)?;
     let mut buf = vec![0u8; BUFFER_BYTES];
     let (mut count, mut content) = (0u64, false);
     loop {

@@ -102,7 +102,7 @@ pub fn detect_preset(path: &Path) -> Option<&'static str> {
             .then_some("gnss-ins-sim");
     }
     let mut head = Vec::with_capacity(4096);
-    std::fs::File::open(path)
+    super::lines::open_log(path)
         .ok()?
         .take(4096)
         .read_to_end(&mut head)
