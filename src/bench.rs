@@ -19,7 +19,7 @@ use crate::app;
 use crate::board::{BoardDescription, BoardSpec};
 use crate::cli::{BenchArgs, RunArgs};
 use crate::nav::filter::FilterSettings;
-use crate::nav::{ModeId, NavSettings, Navigator};
+use crate::nav::{Fed, ModeId, NavSettings, Navigator};
 use crate::pipeline::Shutdown;
 use crate::recording::{RecordingWriter, ReplaySource, header_for};
 use crate::sample::SourceItem;
@@ -302,18 +302,8 @@ fn time_navigation(
     while passes == 0 || t1.elapsed().as_secs_f64() < 1.0 {
         let mut nav = Navigator::new(spec.clone(), settings);
         for item in items {
-            match item {
-                SourceItem::Gps(_) | SourceItem::Note { .. } => {}
-                SourceItem::Command { command, .. } => {
-                    nav.command(*command);
-                }
-                SourceItem::Sample { reading, .. } => {
-                    checksum += nav
-                        .process(reading, &mut events)
-                        .cockpit_solution()
-                        .angles
-                        .bank_rad
-                }
+            if let Fed::State(state) = nav.feed(item, &mut events) {
+                checksum += state.cockpit_solution().angles.bank_rad;
             }
         }
         events.clear();

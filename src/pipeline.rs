@@ -16,7 +16,7 @@
 
 use crate::export::NavExport;
 use crate::nav::sensor_model::NullOffsets;
-use crate::nav::{NavEvent, Navigator};
+use crate::nav::{Fed, NavEvent, Navigator};
 use crate::output::{EventLevel, NavMsg, NavRecord};
 use crate::sample::{Command, SourceItem};
 use crate::source::{Delivery, Source};
@@ -353,7 +353,13 @@ impl NavLoop {
 
     fn command(&mut self, t_s: f64, command: Command) -> Result<(), ()> {
         self.flush()?;
-        for e in self.nav.command(command) {
+        self.nav
+            .feed(&SourceItem::Command { t_s, command }, &mut self.events);
+        self.send_events(t_s)
+    }
+
+    fn send_events(&mut self, t_s: f64) -> Result<(), ()> {
+        for e in std::mem::take(&mut self.events) {
             let (level, text) = describe_event(&e);
             self.send(NavMsg::Event { t_s, level, text })?;
         }
@@ -374,7 +380,9 @@ impl NavLoop {
             }
             SourceItem::Sample { reading, truth } => {
                 let t_s = reading.t_s();
-                let state = self.nav.process(&reading, &mut self.events);
+                let Fed::State(state) = self.nav.feed(&item, &mut self.events) else {
+                    return Ok(());
+                };
                 self.last_t_s = t_s;
                 self.batch.push(NavRecord {
                     reading,
@@ -383,10 +391,7 @@ impl NavLoop {
                 });
                 if !self.events.is_empty() {
                     self.flush()?;
-                    for e in std::mem::take(&mut self.events) {
-                        let (level, text) = describe_event(&e);
-                        self.send(NavMsg::Event { t_s, level, text })?;
-                    }
+                    self.send_events(t_s)?;
                 }
                 let span_s = self
                     .batch

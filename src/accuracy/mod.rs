@@ -16,7 +16,7 @@
 use crate::board::BoardDescription;
 use crate::nav::filter::FilterSettings;
 use crate::nav::filter::eskf::ATT;
-use crate::nav::{ModeId, NavSettings, Navigator};
+use crate::nav::{Fed, ModeId, NavSettings, Navigator};
 use crate::sample::{Command, SourceItem};
 use crate::source::Source;
 use crate::source::sim::errors::ErrorSwitches;
@@ -90,7 +90,8 @@ pub fn run(board: &Arc<BoardDescription>, scenario: &str, seed: u64) -> Result<R
         match item {
             SourceItem::Gps(_) | SourceItem::Note { .. } => {}
             SourceItem::Command { t_s, command } => {
-                nav.command(command);
+                nav.feed(&item, &mut events);
+                events.clear();
                 match command {
                     Command::NullStart => {
                         null_bias = (Vector3::zeros(), 0, true);
@@ -102,7 +103,9 @@ pub fn run(board: &Arc<BoardDescription>, scenario: &str, seed: u64) -> Result<R
                 }
             }
             SourceItem::Sample { reading, truth } => {
-                let state = nav.process(&reading, &mut events);
+                let Fed::State(state) = nav.feed(&item, &mut events) else {
+                    continue;
+                };
                 events.clear();
                 let Some(truth) = truth else { continue };
                 if null_bias.2

@@ -4,7 +4,7 @@
 
 use crate::attitude::{EulerAngles, wrap_pi};
 use crate::board::BoardDescription;
-use crate::nav::{Mechanisation, NavSettings, Navigator};
+use crate::nav::{Fed, Mechanisation, NavSettings, Navigator};
 use crate::sample::{Command, SourceItem};
 use crate::source::Source;
 use crate::source::sim::errors::ErrorSwitches;
@@ -109,17 +109,13 @@ impl Experiment {
         let mut next = 0;
         let mut out = DriftSample::default();
         while let Some(item) = source.next_item()? {
-            match item {
-                // The seed's experiments ran without GPS.
-                SourceItem::Gps(_) | SourceItem::Note { .. } => {}
-                SourceItem::Command { t_s, command } => {
-                    nav.command(command);
-                    if command == Command::Initialize {
-                        init = Some((t_s, None));
-                    }
+            let fed = nav.feed(&item, &mut events);
+            events.clear();
+            match (fed, item) {
+                (Fed::Command(Command::Initialize), SourceItem::Command { t_s, .. }) => {
+                    init = Some((t_s, None));
                 }
-                SourceItem::Sample { reading, truth } => {
-                    let state = nav.process(&reading, &mut events);
+                (Fed::State(state), SourceItem::Sample { reading, truth }) => {
                     let (Some(truth), Some((t0, origin))) = (truth, init.as_mut()) else {
                         continue;
                     };
@@ -139,6 +135,8 @@ impl Experiment {
                         next += 1;
                     }
                 }
+                // The seed's experiments ran without GPS; other commands need nothing here.
+                _ => {}
             }
         }
         if next < READ_OUT_S.len() {

@@ -20,7 +20,7 @@ pub mod sensor_model;
 pub mod solution;
 pub mod strapdown;
 
-use crate::sample::{Command, Reading, SiSample};
+use crate::sample::{Command, Reading, SiSample, SourceItem};
 use filter::{Filter, FilterDiagnostics, FilterEvent, FilterSettings};
 use front_end::FrontEnd;
 use levelling::LevellingSettings;
@@ -152,6 +152,19 @@ impl NavState {
     }
 }
 
+/// What [`Navigator::feed`] made of an item.
+// Returned and matched at once, never stored: boxing the state would allocate per record.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq)]
+pub enum Fed {
+    /// A command was applied.
+    Command(Command),
+    /// A sample was navigated.
+    State(NavState),
+    /// Not for the navigation (a GPS epoch, a source's note): the caller's to pass on.
+    Passed,
+}
+
 /// The navigation orchestrator: the front end, then every mode that runs.
 pub struct Navigator {
     front: FrontEnd,
@@ -226,6 +239,20 @@ impl Navigator {
             Command::FeedbackToggle => {
                 self.command(Command::Feedback(!self.levelling.feedback_on()))
             }
+        }
+    }
+
+    /// The one loop body every consumer of a source shares (the pipeline, `drift`, `bench`,
+    /// `accuracy`): a command is applied, a sample navigated, anything else handed back.
+    /// Events go to `events`.
+    pub fn feed(&mut self, item: &SourceItem, events: &mut Vec<NavEvent>) -> Fed {
+        match item {
+            SourceItem::Command { command, .. } => {
+                events.extend(self.command(*command));
+                Fed::Command(*command)
+            }
+            SourceItem::Sample { reading, .. } => Fed::State(self.process(reading, events)),
+            SourceItem::Gps(_) | SourceItem::Note { .. } => Fed::Passed,
         }
     }
 
