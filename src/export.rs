@@ -42,6 +42,33 @@ filter_accel_bias_x_m_s2,filter_accel_bias_y_m_s2,filter_accel_bias_z_m_s2,\
 filter_tilt_sigma_deg,filter_heading_sigma_deg,filter_pos_sigma_e_m,filter_pos_sigma_n_m,filter_pos_sigma_u_m,\
 filter_at_rest,filter_initialized";
 
+/// A solution's columns: quaternion (w ≥ 0: q and −q are the same attitude, the one with
+/// w ≥ 0 keeps the columns continuous), the seed's Euler angles, position, velocity, gyro bias.
+fn solution_values(sol: &crate::nav::solution::Solution) -> [f64; 16] {
+    let q = *sol.world_from_body.quaternion();
+    let q = if q.w < 0.0 { -q } else { q };
+    let (p, v) = (sol.position_world_m, sol.velocity_world_m_s);
+    let b = sol.gyro_bias_body_rad_s.map(f64::to_degrees);
+    [
+        q.w,
+        q.i,
+        q.j,
+        q.k,
+        sol.angles.bank_rad.to_degrees(),
+        sol.angles.pitch_rad.to_degrees(),
+        sol.angles.compass_heading_deg(),
+        p.x,
+        p.y,
+        p.z,
+        v.x,
+        v.y,
+        v.z,
+        b.x,
+        b.y,
+        b.z,
+    ]
+}
+
 /// Writes the solution rows.
 pub struct NavExport {
     path: PathBuf,
@@ -98,40 +125,12 @@ impl NavExport {
             };
             s.filter.is_some()
         });
-        let lev = &s.levelling.solution;
-        // q and −q are the same attitude; the one with w ≥ 0 keeps the columns continuous.
-        let q = *lev.world_from_body.quaternion();
-        let q = if q.w < 0.0 { -q } else { q };
-        let p = lev.position_world_m;
-        let v = lev.velocity_world_m_s;
-        let b = lev.gyro_bias_body_rad_s.map(f64::to_degrees);
         let a = s.imu.accel_body_m_s2;
         let w = s.imu.gyro_body_rad_s.map(f64::to_degrees);
-        let values = [
-            r.reading.t_s(),
-            q.w,
-            q.i,
-            q.j,
-            q.k,
-            lev.angles.bank_rad.to_degrees(),
-            lev.angles.pitch_rad.to_degrees(),
-            lev.angles.compass_heading_deg(),
-            p.x,
-            p.y,
-            p.z,
-            v.x,
-            v.y,
-            v.z,
-            b.x,
-            b.y,
-            b.z,
-            a.x,
-            a.y,
-            a.z,
-            w.x,
-            w.y,
-            w.z,
-        ];
+        let mut values = [0.0; 23];
+        values[0] = r.reading.t_s();
+        values[1..17].copy_from_slice(&solution_values(&s.levelling.solution));
+        values[17..].copy_from_slice(&[a.x, a.y, a.z, w.x, w.y, w.z]);
         for v in values {
             // Shortest round-trip form (a replay's export compares bit for bit); `+ 0.0`
             // turns a −0 (a level board's bank, say) into 0 and changes nothing else.
@@ -156,41 +155,13 @@ impl NavExport {
         let mut values = [f64::NAN; 24];
         if let Some(f) = f {
             let sol = &f.solution;
-            let q = *sol.world_from_body.quaternion();
-            let q = if q.w < 0.0 { -q } else { q };
-            let (p, v) = (sol.position_world_m, sol.velocity_world_m_s);
-            let b = sol.gyro_bias_body_rad_s.map(f64::to_degrees);
             let a = sol.accel_bias_body_m_s2;
             let sg = sol.sigma;
             let tilt = sg.map_or(f64::NAN, |g| g.attitude_world_rad.xy().norm().to_degrees());
             let heading = sg.map_or(f64::NAN, |g| g.attitude_world_rad.z.to_degrees());
             let ps = sg.map_or(nalgebra::Vector3::repeat(f64::NAN), |g| g.position_world_m);
-            values = [
-                q.w,
-                q.i,
-                q.j,
-                q.k,
-                sol.angles.bank_rad.to_degrees(),
-                sol.angles.pitch_rad.to_degrees(),
-                sol.angles.compass_heading_deg(),
-                p.x,
-                p.y,
-                p.z,
-                v.x,
-                v.y,
-                v.z,
-                b.x,
-                b.y,
-                b.z,
-                a.x,
-                a.y,
-                a.z,
-                tilt,
-                heading,
-                ps.x,
-                ps.y,
-                ps.z,
-            ];
+            values[..16].copy_from_slice(&solution_values(sol));
+            values[16..].copy_from_slice(&[a.x, a.y, a.z, tilt, heading, ps.x, ps.y, ps.z]);
         }
         for v in values {
             write!(self.out, ",{}", v + 0.0)?;

@@ -190,28 +190,7 @@ pub fn over_seeds(
     scenario: &str,
     seeds: &[u64],
 ) -> Result<Vec<RunResult>> {
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let chunk = seeds.len().div_ceil(threads).max(1);
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = seeds
-            .chunks(chunk)
-            .map(|part| {
-                scope.spawn(|| {
-                    part.iter()
-                        .map(|&s| run(board, scenario, s))
-                        .collect::<Result<Vec<_>>>()
-                })
-            })
-            .collect();
-        let mut out = Vec::new();
-        for h in handles {
-            out.extend(
-                h.join()
-                    .map_err(|_| anyhow!("an accuracy run panicked"))??,
-            );
-        }
-        Ok(out)
-    })
+    crate::drift::in_parallel(seeds, |s| run(board, scenario, s))
 }
 
 /// χ² quantile by the Wilson–Hilferty approximation (good to 1 % from 10 degrees of freedom).

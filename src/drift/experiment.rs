@@ -152,22 +152,30 @@ impl Experiment {
 /// One experiment for every seed, on all cores (each run is independent and deterministic, so
 /// the order of the results is the order of the seeds, whatever the threads do).
 pub fn over_seeds(seeds: &[u64], experiment: &Experiment) -> Result<Vec<DriftSample>> {
+    in_parallel(seeds, |s| experiment.run(s))
+}
+
+/// `run` for every seed, the seeds split over all cores; results in the seeds' order.
+pub fn in_parallel<T: Send>(
+    seeds: &[u64],
+    run: impl Fn(u64) -> Result<T> + Sync,
+) -> Result<Vec<T>> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let chunk = seeds.len().div_ceil(threads).max(1);
+    let run = &run;
     std::thread::scope(|scope| {
         let handles: Vec<_> = seeds
             .chunks(chunk)
             .map(|part| {
-                scope.spawn(|| {
-                    part.iter()
-                        .map(|&s| experiment.run(s))
-                        .collect::<Result<Vec<_>>>()
-                })
+                scope.spawn(move || part.iter().map(|&s| run(s)).collect::<Result<Vec<_>>>())
             })
             .collect();
         let mut out = Vec::with_capacity(seeds.len());
         for h in handles {
-            out.extend(h.join().map_err(|_| anyhow!("a drift run panicked"))??);
+            out.extend(
+                h.join()
+                    .map_err(|_| anyhow!("a simulated run panicked"))??,
+            );
         }
         Ok(out)
     })

@@ -20,7 +20,7 @@
 mod budget;
 mod experiment;
 
-pub use experiment::{DriftSample, Experiment, READ_OUT_S};
+pub use experiment::{DriftSample, Experiment, READ_OUT_S, in_parallel};
 
 use crate::board::BoardDescription;
 use crate::cli::DriftArgs;

@@ -189,22 +189,32 @@ fn layout() -> impl Strategy<Value = Layout> {
 }
 
 /// Rows of (interval in µs, six values). The values stay inside any IMU's range (±100 in
-/// g, m/s², rad/s or °/s; beyond `reader::MAX_*` a line is skipped as corrupted).
+/// g, m/s², rad/s or °/s; beyond `reader::MAX_*` a line is skipped as corrupted). The
+/// intervals are one period (100 µs–100 ms) with ±20 % jitter: a table that round-trips is a
+/// regular log — an interval over `timeline::HOLD_FACTOR` periods that the next line does not
+/// confirm is, by design, a corrupted time and skipped (the timeline's own tests cover that).
 fn table() -> impl Strategy<Value = Vec<(u32, [f64; 6])>> {
-    prop::collection::vec(
-        (
-            1u32..100_000,
-            [
-                -1e2f64..1e2,
-                -1e2f64..1e2,
-                -1e2f64..1e2,
-                -1e2f64..1e2,
-                -1e2f64..1e2,
-                -1e2f64..1e2,
-            ],
-        ),
-        2..80,
-    )
+    (100u32..100_000).prop_flat_map(|period_us| {
+        prop::collection::vec(
+            (
+                0.8f64..1.2,
+                [
+                    -1e2f64..1e2,
+                    -1e2f64..1e2,
+                    -1e2f64..1e2,
+                    -1e2f64..1e2,
+                    -1e2f64..1e2,
+                    -1e2f64..1e2,
+                ],
+            ),
+            2..80,
+        )
+        .prop_map(move |rows| {
+            rows.into_iter()
+                .map(|(jitter, v)| (((f64::from(period_us) * jitter).round() as u32).max(1), v))
+                .collect()
+        })
+    })
 }
 
 proptest! {
