@@ -46,8 +46,9 @@ pub struct RunResult {
     pub tilt_rms_deg: [f64; 2],
     /// Per axis at 30 s: |b̂ − b| / σ of the filter's gyro bias.
     pub gyro_bias_sigmas: [f64; 3],
-    /// Attitude NEES at `NEES_AT_S`.
+    /// Attitude NEES at `NEES_AT_S`: all three axes, and the tilt alone (east, north).
     pub nees: [f64; 4],
+    pub nees_tilt: [f64; 4],
 }
 
 /// Initialize's time, and at the first record after it the true position and both modes'
@@ -175,6 +176,10 @@ pub fn run(board: &Arc<BoardDescription>, scenario: &str, seed: u64) -> Result<R
                     out.nees[nees_next] = p
                         .try_inverse()
                         .map_or(f64::NAN, |pi| (e.transpose() * pi * e)[(0, 0)]);
+                    let (e2, p2) = (e.xy(), p.fixed_view::<2, 2>(0, 0).into_owned());
+                    out.nees_tilt[nees_next] = p2
+                        .try_inverse()
+                        .map_or(f64::NAN, |pi| (e2.transpose() * pi * e2)[(0, 0)]);
                     nees_next += 1;
                 }
             }
@@ -296,27 +301,30 @@ pub fn report(seeds: u64, board: Option<&std::path::Path>) -> Result<()> {
         line(scenario, &v, "°", seed_figure, 0.5)?;
         dynamic.push((scenario, runs));
     }
-    let (lo, hi) = nees_bounds(n, 3);
-    outln!("\nattitude NEES, mean over the seeds (95 % bounds for {n} seeds: {lo:.2}–{hi:.2})")?;
     let mut sets = vec![("still", &still)];
     for (name, runs) in &dynamic {
         sets.push((name, runs));
     }
-    for (name, runs) in sets {
-        let means: Vec<String> = (0..NEES_AT_S.len())
-            .map(|k| {
-                let m = runs.iter().map(|r| r.nees[k]).sum::<f64>() / runs.len() as f64;
-                let mark = if (lo..=hi).contains(&m) {
-                    ""
-                } else if m > hi {
-                    " (over-confident)"
-                } else {
-                    " (cautious)"
-                };
-                format!("{:.0} s {m:.2}{mark}", NEES_AT_S[k])
-            })
-            .collect();
-        outln!("  {name:<10} {}", means.join(", "))?;
+    for (what, dim) in [("attitude (3 axes)", 3usize), ("tilt alone (2 axes)", 2)] {
+        let (lo, hi) = nees_bounds(n, dim);
+        outln!("\n{what} NEES, mean over the seeds (95 % bounds for {n} seeds: {lo:.2}–{hi:.2})")?;
+        for (name, runs) in &sets {
+            let means: Vec<String> = (0..NEES_AT_S.len())
+                .map(|k| {
+                    let pick = |r: &RunResult| if dim == 3 { r.nees[k] } else { r.nees_tilt[k] };
+                    let m = runs.iter().map(pick).sum::<f64>() / runs.len() as f64;
+                    let mark = if (lo..=hi).contains(&m) {
+                        ""
+                    } else if m > hi {
+                        " (over-confident)"
+                    } else {
+                        " (cautious)"
+                    };
+                    format!("{:.0} s {m:.2}{mark}", NEES_AT_S[k])
+                })
+                .collect();
+            outln!("  {name:<10} {}", means.join(", "))?;
+        }
     }
     Ok(())
 }
