@@ -1366,3 +1366,55 @@ fn the_filter_finds_the_rest_phases_gyro_offsets_and_the_turn_of_the_gnss_ins_si
         assert!(events.contains("filter: started, tilted"), "{events}");
     }
 }
+
+#[test]
+fn the_main_job_runs_the_filter_beside_the_levelling_and_logs_its_diagnostics() {
+    let rec = decode(&default_run().1);
+    // Both modes' attitude, one plot's worth each, at the display rate with the truth.
+    let frames = rec.entity(&paths::truth_path(paths::BANK)).rows;
+    for mode in [ModeId::Levelling, ModeId::Filter] {
+        assert_eq!(
+            rec.entity(&paths::mode_path(mode, paths::BANK)).rows,
+            frames
+        );
+        assert!(!rec.paths_under(&paths::mode_world_path(mode)).is_empty());
+    }
+    // The filter's band: bank, +1σ, −1σ per row.
+    assert!(
+        rec.entity(&paths::mode_path(ModeId::Filter, paths::BANK))
+            .scalars
+            .iter()
+            .any(|r| r.len() == 3 && r[1] > r[0] && r[0] > r[2])
+    );
+    // At rest after the swings (the last 20 s) the filter holds bank and pitch as well as the
+    // levelling does, and far better the position.
+    for leaf in [paths::BANK, paths::PITCH] {
+        let f = max_error_after(&rec, ModeId::Filter, leaf, 109.0);
+        assert!(f < 1.0, "filter {leaf}: {f:.3}° at rest");
+    }
+    let end_error = |mode| {
+        let e = rec.entity(&paths::mode_path(mode, paths::POSITION_ERROR));
+        e.scalars.last().unwrap()[3]
+    };
+    let (lev, filt) = (end_error(ModeId::Levelling), end_error(ModeId::Filter));
+    assert!(
+        filt < lev / 3.0,
+        "position error at the end: filter {filt:.1} m, levelling {lev:.1} m"
+    );
+    // The lanes: at rest at the end (lane 2 reads 2.8), zero velocity accepted (lane 5: 5.8).
+    let lanes = rec
+        .entity(paths::NAV_FILTER_LANES)
+        .scalars
+        .last()
+        .unwrap()
+        .clone();
+    assert_eq!(lanes.len(), 7);
+    assert!(
+        (lanes[2] - 2.8).abs() < 1e-9 && (lanes[5] - 5.8).abs() < 1e-9,
+        "{lanes:?}"
+    );
+    // The true biases beside the estimates, and the filter's start in the event log.
+    assert!(rec.entity(&paths::truth_path(paths::GYRO_BIAS)).rows > 0);
+    let events = rec.entity(paths::EVENTS).texts.join("\n");
+    assert!(events.contains("filter: started, tilted"), "{events}");
+}
