@@ -1,7 +1,7 @@
 //! What the navigation thread hands to the visualiser: solved records (the reading, the
 //! navigation state and, for a simulation, the truth) and events for the log.
 
-use crate::nav::NavState;
+use crate::nav::{NavEvent, NavState};
 use crate::sample::{GpsFix, Reading, Truth};
 
 /// One record after navigation.
@@ -36,12 +36,8 @@ impl EventLevel {
 pub enum NavMsg {
     /// Records in sensor-time order (batched to keep channel traffic low).
     Records(Vec<NavRecord>),
-    /// An event at a sensor time.
-    Event {
-        t_s: f64,
-        level: EventLevel,
-        text: String,
-    },
+    /// Something the navigation did, at a sensor time (structured: the viewer words it).
+    Nav { t_s: f64, event: NavEvent },
     /// A note from the source itself (skipped input, a device message): logged as an event
     /// and shown to the user.
     SourceNote {

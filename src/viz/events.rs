@@ -1,0 +1,131 @@
+//! The navigation's events in words: the navigation hands the viewer structured events
+//! ([`NavEvent`]); this is where they become the event log's and the terminal's sentences.
+
+use crate::nav::NavEvent;
+use crate::nav::sensor_model::NullOffsets;
+use crate::output::EventLevel;
+
+/// How loud a navigation event is, and what the event log and the terminal say of it.
+pub fn describe(e: &NavEvent) -> (EventLevel, String) {
+    use crate::board::CHANNELS;
+    match e {
+        NavEvent::NullStarted => (
+            EventLevel::Info,
+            "Null: averaging started (keep the board still and level)".into(),
+        ),
+        NavEvent::NullFinished { samples, offsets } => {
+            let offsets = match offsets {
+                NullOffsets::Ticks(ticks) => {
+                    let channels: Vec<String> = CHANNELS
+                        .iter()
+                        .zip(ticks)
+                        .take(6)
+                        .map(|(c, o)| format!("{} {o:+.2}", c.name()))
+                        .collect();
+                    format!("offsets (ticks from 2.5 V): {}", channels.join(", "))
+                }
+                NullOffsets::Si {
+                    accel_m_s2: a,
+                    gyro_rad_s: w,
+                } => format!(
+                    "offsets: accel ({:+.4}, {:+.4}, {:+.4}) m/s², gyro ({:+.4}, {:+.4}, {:+.4}) °/s",
+                    a.x,
+                    a.y,
+                    a.z,
+                    w.x.to_degrees(),
+                    w.y.to_degrees(),
+                    w.z.to_degrees()
+                ),
+            };
+            (
+                EventLevel::Info,
+                format!("Null: averaged {samples} records; {offsets}"),
+            )
+        }
+        NavEvent::NullEmpty => (
+            EventLevel::Warn,
+            "Null: stopped before any record was averaged; offsets unchanged".into(),
+        ),
+        NavEvent::Initialized { temp_ref_c } => (
+            EventLevel::Info,
+            format!(
+                "Initialize: level, heading 000°, at rest at the origin{}",
+                temp_ref_c.map_or(String::new(), |t| format!("; T_ref {t:.1} °C"))
+            ),
+        ),
+        NavEvent::Feedback(on) => (
+            EventLevel::Info,
+            format!(
+                "Feedback (gravity levelling) {}",
+                if *on { "on" } else { "off" }
+            ),
+        ),
+        NavEvent::EulerSingular { pitch_deg } => (
+            EventLevel::Warn,
+            format!(
+                "Euler mechanisation singular at pitch {pitch_deg:.1}° (cos β → 0): angles held; use --attitude quaternion"
+            ),
+        ),
+        NavEvent::Filter(f) => describe_filter_event(f),
+        NavEvent::AtRail { channel, ticks } => (
+            EventLevel::Warn,
+            format!(
+                "channel {channel} reads {ticks} ticks, the converter's {} rail: its values are clipped \
+                 (a gain too high for the range, or a motion beyond it)",
+                if *ticks == 0 { "bottom" } else { "top" }
+            ),
+        ),
+    }
+}
+
+fn describe_filter_event(e: &crate::nav::filter::FilterEvent) -> (EventLevel, String) {
+    use crate::nav::filter::{FilterEvent, STUCK_S};
+    match e {
+        FilterEvent::Started {
+            heading_from_mag,
+            tilt_deg,
+            gyro_noise_deg_s_rt_hz,
+            accel_noise_ug_rt_hz,
+        } => (
+            EventLevel::Info,
+            format!(
+                "filter: started, tilted {tilt_deg:.2}° from level (from the accelerometers), heading {}; \
+                 noise gyro {gyro_noise_deg_s_rt_hz:.4} °/s/√Hz, accelerometer {accel_noise_ug_rt_hz:.0} µg/√Hz",
+                if *heading_from_mag {
+                    "from the magnetometer (magnetic north)"
+                } else {
+                    "declared: the long axis is north"
+                }
+            ),
+        ),
+        FilterEvent::MagUnusable { norm_ut } => (
+            EventLevel::Warn,
+            format!(
+                "filter: the magnetic field at Initialize is {norm_ut:.1} µT, no Earth field \
+                 (22–67 µT): the magnetometer is not used this run"
+            ),
+        ),
+        FilterEvent::Saturated { gyro } => (
+            EventLevel::Warn,
+            format!(
+                "filter: {} at its full scale: aiding refused while it is",
+                if *gyro {
+                    "a gyro reads"
+                } else {
+                    "an accelerometer reads"
+                }
+            ),
+        ),
+        FilterEvent::Stuck { channel } => (
+            EventLevel::Warn,
+            format!(
+                "filter: channel {channel} has read the same value for {STUCK_S} s (stuck?): \
+                 aiding refused until it changes"
+            ),
+        ),
+        FilterEvent::NonFinite => (
+            EventLevel::Warn,
+            "filter: a record that is not a number was skipped (further ones silently)".into(),
+        ),
+    }
+}
