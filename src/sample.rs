@@ -139,3 +139,20 @@ pub enum SourceItem {
         text: String,
     },
 }
+
+/// Which raw channels a source has (the layout shows only the tabs that have data).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RawChannels {
+    pub ticks: bool,
+    pub temperature: bool,
+    pub magnetometer: bool,
+}
+
+impl RawChannels {
+    /// The seed's board: seven DAQ channels, temperature among them, no magnetometer.
+    pub const SEED_BOARD: Self = Self {
+        ticks: true,
+        temperature: true,
+        magnetometer: false,
+    };
+}

@@ -4,9 +4,9 @@
 use super::header::{ReadingKind, RecordingHeader};
 use super::reader::RecordingReader;
 use super::text::escape;
+use crate::sample::RawChannels;
 use crate::sample::SourceItem;
 use crate::source::{Delivery, Source};
-use crate::viz::blueprint::RawChannels;
 use anyhow::Result;
 use std::path::Path;
 

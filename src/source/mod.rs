@@ -11,8 +11,8 @@ pub mod schedule;
 pub mod serial;
 pub mod sim;
 
+use crate::sample::RawChannels;
 use crate::sample::SourceItem;
-use crate::viz::blueprint::RawChannels;
 
 /// The [`Source`] methods that a wrapper (a schedule, a filter, the recording tee) answers
 /// exactly as the source it wraps: `forward_source_info!(inner)` inside its `impl Source`.
@@ -28,7 +28,7 @@ macro_rules! forward_source_info {
         fn expected_samples(&self) -> Option<u64> {
             self.$($inner)+.expected_samples()
         }
-        fn raw_channels(&self) -> $crate::viz::blueprint::RawChannels {
+        fn raw_channels(&self) -> $crate::sample::RawChannels {
             self.$($inner)+.raw_channels()
         }
         fn has_truth(&self) -> bool {

@@ -4,28 +4,12 @@
 
 use super::paths::{self, mode_path, truth_path};
 use crate::nav::ModeId;
+use crate::sample::RawChannels;
 use rerun::blueprint::components::{PanelState, PlayState};
 use rerun::blueprint::{
     Blueprint, BlueprintPanel, Horizontal, SelectionPanel, Spatial2DView, Spatial3DView, Tabs,
     TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
-
-/// Which raw channels a source has, so the layout shows only the tabs that have data.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct RawChannels {
-    pub ticks: bool,
-    pub temperature: bool,
-    pub magnetometer: bool,
-}
-
-impl RawChannels {
-    /// The seed's board: seven DAQ channels, temperature among them, no magnetometer.
-    pub const SEED_BOARD: Self = Self {
-        ticks: true,
-        temperature: true,
-        magnetometer: false,
-    };
-}
 
 /// `truth`: whether the source knows the true state (a simulation): then the plots compare
 /// estimate and truth, else they show the estimate alone. `modes`: the navigation modes that

@@ -21,9 +21,9 @@ use super::spec::{ImportSpec, Layout};
 use super::timeline::{
     HeldFate, TimeEvent, TimeVerdict, Timeline, TimelineStats, WARMUP_INTERVALS, estimate_period_s,
 };
+use crate::sample::RawChannels;
 use crate::sample::{GpsFix, Reading, SourceItem};
 use crate::source::{Delivery, Source};
-use crate::viz::blueprint::RawChannels;
 use anyhow::{Context, Result, anyhow, bail};
 use std::collections::VecDeque;
 use std::fmt;

@@ -35,9 +35,9 @@ mod pty_tests;
 
 use crate::output::EventLevel;
 use crate::pipeline::Shutdown;
+use crate::sample::RawChannels;
 use crate::sample::{Reading, SourceItem};
 use crate::source::{Delivery, Source};
-use crate::viz::blueprint::RawChannels;
 use anyhow::{Result, anyhow, bail};
 use clock::ArrivalClock;
 use crossbeam_channel::{Receiver, RecvTimeoutError, bounded};
