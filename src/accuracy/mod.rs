@@ -78,7 +78,18 @@ pub fn run(board: &Arc<BoardDescription>, scenario: &str, seed: u64) -> Result<R
         },
     );
     let mut events = Vec::new();
-    let mut out = RunResult::default();
+    // NaN until read: a scenario too short for a read-out (or without the true biases) shows
+    // as missing, never as a zero that would "meet" a target.
+    let mut out = RunResult {
+        position_m: [f64::NAN; 2],
+        tilt_deg: [f64::NAN; 2],
+        tilt_floor_deg: f64::NAN,
+        heading_drift_deg: [f64::NAN; 2],
+        tilt_rms_deg: [f64::NAN; 2],
+        gyro_bias_sigmas: [f64::NAN; 3],
+        nees: [f64::NAN; 4],
+        nees_tilt: [f64::NAN; 4],
+    };
     // The Null window's true gyro bias (sum, count), and the state at Initialize.
     let mut null_bias = (Vector3::zeros(), 0u64, false);
     let mut null_accel_bias = Vector3::zeros();
@@ -230,6 +241,7 @@ fn max(v: &[f64]) -> f64 {
 }
 
 fn verdict(ok: bool) -> &'static str {
+    // A NaN median (a read-out that never happened) compares false: it misses.
     if ok { "meets" } else { "MISSES" }
 }
 

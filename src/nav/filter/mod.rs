@@ -81,8 +81,9 @@ struct Epoch {
     dt_s: f64,
     specific_force_world: Vector3<f64>,
     gyro_raw_body: Vector3<f64>,
-    /// Angle turned, rad (for the scale-factor noise).
-    angle_rad: f64,
+    /// Rotation turned over the epoch (Σ ω·dt, body frame), rad, for the scale-factor noise:
+    /// the net turn, in which the gyros' noise averages out (the sum of |ω|·dt would not).
+    turn_rad: Vector3<f64>,
     mag_world: Vector3<f64>,
     mag_samples: u32,
     /// Every sample of the epoch was at rest.
@@ -156,6 +157,9 @@ pub struct Filter {
     window_gyro: Spread,
     window_mag: Spread,
     window_dt: Spread,
+    /// A Null is running (its samples fill the window even after a first Initialize).
+    window_open: bool,
+    window_last_t: Option<f64>,
     /// Stuck-channel watch: last value and since when it has not changed.
     last_values: [f64; 6],
     unchanged_since_s: [f64; 6],
@@ -197,6 +201,8 @@ impl Filter {
             window_gyro: Spread::default(),
             window_mag: Spread::default(),
             window_dt: Spread::default(),
+            window_open: false,
+            window_last_t: None,
             last_values: [f64::NAN; 6],
             unchanged_since_s: [0.0; 6],
             stuck_reported: [false; 6],
@@ -225,12 +231,15 @@ impl Filter {
         &self.p
     }
 
-    /// A Null started: the rest window starts again.
+    /// A Null started: the rest window starts again (and fills while the Null runs, also
+    /// after a first Initialize).
     pub fn rest_window_start(&mut self) {
+        self.window_open = true;
         self.window_accel = Spread::default();
         self.window_gyro = Spread::default();
         self.window_mag = Spread::default();
         self.window_dt = Spread::default();
+        self.window_last_t = None;
     }
 
     /// Initialize: align on the rest window (its means after the front end's corrections).
@@ -253,8 +262,10 @@ impl Filter {
         if let NoiseSource::MeasuredAtRest { bias, floor } = self.settings.noise {
             let dt = self.window_dt.mean.x;
             let density = |sigma: Option<f64>, floor: f64| match sigma {
-                // White noise of density d sampled at fs has σ² = d²·fs/2.
-                Some(s) if dt > 0.0 => (s * (2.0 * dt).sqrt()).max(floor),
+                // White noise of density d (a datasheet's figure, the angle or velocity random
+                // walk coefficient) sampled every dt has σ² = d²/dt (IEEE Std 952, Annex C) —
+                // the same d the process noise d²·dt and the epoch means' d²/T assume.
+                Some(s) if dt > 0.0 => (s * dt.sqrt()).max(floor),
                 _ => floor,
             };
             self.noise = ProcessNoise {
@@ -268,8 +279,8 @@ impl Filter {
         } else {
             0.01
         };
-        // Per-sample σ for the rest detector: white noise of the densities over the Nyquist band.
-        let per_sample = |d: f64| d * (0.5 / dt).sqrt();
+        // Per-sample σ for the rest detector: σ = d/√dt.
+        let per_sample = |d: f64| d / dt.sqrt();
         self.rest = RestDetector::new(RestSettings::from_noise(
             per_sample(self.noise.gyro_rad_s_rt_hz) * 3f64.sqrt(),
             per_sample(self.noise.accel_m_s2_rt_hz),
@@ -291,21 +302,25 @@ impl Filter {
         let mut from_mag = false;
         self.mag_ref = None;
         if self.window_mag.n > 0 {
+            // The field is judged first (norm and dip do not depend on the heading); only an
+            // Earth field may set the heading.
             let field_world = world_from_body * self.window_mag.mean;
-            if self.settings.heading_from_mag {
-                // Turn the field's horizontal part to north (magnetic; declination unknown).
-                let az = mag::azimuth_rad(&field_world);
-                world_from_body =
-                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), az) * world_from_body;
-                from_mag = true;
-            }
-            let field_world = world_from_body * self.window_mag.mean;
-            self.mag_ref = MagReference::learn(&field_world, &self.settings.mag);
-            if self.mag_ref.is_none() {
+            if MagReference::learn(&field_world, &self.settings.mag).is_none() {
                 events.push(FilterEvent::MagUnusable {
                     norm_ut: field_world.norm(),
                 });
-                from_mag = false;
+            } else {
+                if self.settings.heading_from_mag {
+                    // Turn the field's horizontal part to north (magnetic; declination unknown).
+                    let az = mag::azimuth_rad(&field_world);
+                    world_from_body =
+                        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), az) * world_from_body;
+                    from_mag = true;
+                }
+                self.mag_ref = MagReference::learn(
+                    &(world_from_body * self.window_mag.mean),
+                    &self.settings.mag,
+                );
             }
         }
         self.world_from_body = world_from_body;
@@ -351,6 +366,7 @@ impl Filter {
         };
         self.rest.reset();
         self.initialized = true;
+        self.window_open = false;
         events.push(FilterEvent::Started {
             heading_from_mag: from_mag,
             tilt_deg: up_body.angle(&Vector3::z()).to_degrees(),
@@ -406,15 +422,18 @@ impl Filter {
         }
         let mag = imu.mag_body_ut.filter(|m| m.iter().all(|v| v.is_finite()));
         let fault = self.watch_faults(imu, events);
-        if !self.initialized {
-            if let Some((_, _, t)) = self.previous {
+        if !self.initialized || self.window_open {
+            if let Some(t) = self.window_last_t {
                 self.window_dt.add(&Vector3::repeat(imu.t_s - t));
             }
+            self.window_last_t = Some(imu.t_s);
             self.window_accel.add(&imu.accel_body_m_s2);
             self.window_gyro.add(&imu.gyro_body_rad_s);
             if let Some(m) = mag {
                 self.window_mag.add(&m);
             }
+        }
+        if !self.initialized {
             self.previous = Some((Vector3::zeros(), Vector3::zeros(), imu.t_s));
             return;
         }
@@ -450,7 +469,7 @@ impl Filter {
         e.dt_s += dt;
         e.specific_force_world += force_world;
         e.gyro_raw_body += imu.gyro_body_rad_s;
-        e.angle_rad += rate.norm() * dt;
+        e.turn_rad += rate * dt;
         if let Some(m) = mag {
             e.mag_world += self.world_from_body * m;
             e.mag_samples += 1;
@@ -534,15 +553,40 @@ impl Filter {
             dt_s: e.dt_s,
         };
         eskf::propagate(&mut self.p, &iv, &self.noise);
-        // Scale-factor uncertainty: a random walk in the angle turned (see the settings).
-        let scale_var = self.settings.gyro_scale_sigma.powi(2) * e.angle_rad;
+        // Scale-factor uncertainty: a random walk in the angle turned (see the settings). At
+        // rest the net turn is the gyros' noise over the epoch, so this term then adds about
+        // 100× their own angle random walk (3e-5 rad²/s on the seed's board). Without it
+        // (zero at rest was tried) the heading drift at rest grew from 0.08° to 0.6° and the
+        // gyro bias fell outside its 2σ more often: the zero-rate updates then move the
+        // heading through its correlation with the bias by more than the heading truly
+        // drifted — not understood yet, so the term stays as it is (README, "consistency").
+        let turned_rad = e.turn_rad.norm();
+        let scale_var = self.settings.gyro_scale_sigma.powi(2) * turned_rad;
         for k in 0..3 {
             self.p[(ATT + k, ATT + k)] += scale_var;
         }
 
         let mut aids = AidKind::ALL.map(|k| AidRecord::idle(k, t_s));
+        // The compass first: its field was resolved with the attitude before this epoch's
+        // updates, which would otherwise be counted again in its innovation. A faulty epoch
+        // refuses it too (a saturated gyro has corrupted the attitude it was resolved with).
+        self.diagnostics.mag_disturbed = false;
+        if e.mag_samples > 0
+            && let Some(reference) = self.mag_ref
+        {
+            aids[AidKind::MagHeading.index()] = if e.fault {
+                let mut r = AidRecord::idle(AidKind::MagHeading, t_s);
+                r.status = AidStatus::RejectedSensorFault;
+                r
+            } else {
+                let field_world = e.mag_world / f64::from(e.mag_samples);
+                self.mag_heading(t_s, &reference, &field_world)
+            };
+            self.diagnostics.mag_disturbed =
+                aids[AidKind::MagHeading.index()].status == AidStatus::RejectedDisturbance;
+        }
         if e.fault {
-            for a in aids.iter_mut().filter(|a| a.kind != AidKind::MagHeading) {
+            for a in aids.iter_mut() {
                 a.status = AidStatus::RejectedSensorFault;
             }
         } else {
@@ -562,15 +606,6 @@ impl Filter {
         } else {
             self.gravity(t_s, e.dt_s)
         };
-        self.diagnostics.mag_disturbed = false;
-        if e.mag_samples > 0
-            && let Some(reference) = self.mag_ref
-        {
-            let field_world = e.mag_world / f64::from(e.mag_samples);
-            aids[AidKind::MagHeading.index()] = self.mag_heading(t_s, &reference, &field_world);
-            self.diagnostics.mag_disturbed =
-                aids[AidKind::MagHeading.index()].status == AidStatus::RejectedDisturbance;
-        }
         self.diagnostics.aids = aids;
         self.diagnostics.at_rest = e.rest;
         self.diagnostics.sensor_fault = e.fault;
