@@ -780,6 +780,13 @@ impl Filter {
         match reference.check(field_world, &self.settings.mag) {
             MagCheck::Disturbed => rec.status = AidStatus::RejectedDisturbance,
             MagCheck::Heading { error_rad } => {
+                // The azimuth of m̂ = (I − [δθ]×)·m moves by δθ_z − m_z·(m_x δθ_x + m_y δθ_y)/h²
+                // (h the horizontal part): a tilt error turns it too, by the dip's tangent.
+                // Those tilt terms are left out on purpose — the compass acts on the heading
+                // alone. With them every disturbance the norm and dip tests let through gets a
+                // lever of tan(dip) ≈ 2 on the horizon (tried on BROAD: inclination 0.68° →
+                // 1.39°); without them a 1° tilt error reads as 2° of heading, a tenth of this
+                // update's 20° σ.
                 let mut h = SMatrix::<f64, 1, N>::zeros();
                 h[(0, ATT + 2)] = 1.0;
                 let r = SMatrix::<f64, 1, 1>::new(self.settings.mag.heading_sigma_rad.powi(2));
