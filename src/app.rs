@@ -188,7 +188,7 @@ pub fn run_session(
     };
 
     let nav_settings = nav_settings(&nav, &board.description, channels.ticks);
-    let modes = Navigator::new(spec.clone(), nav_settings).modes();
+    let modes = nav_settings.modes();
     let recording = sink::open(target.clone(), default_blueprint(channels, truth, &modes))?;
     if delivery == Delivery::Lossless {
         // Wall-clock stamps would make two runs of one seed differ; sensor time is the index.

@@ -906,6 +906,50 @@ fn shared_log(board: &str) -> PathBuf {
         .join(board)
 }
 
+/// The filter on a gnss-ins-sim log (checked on the import of
+/// `the_gnss_ins_sim_logs_import_as_si_channels_without_ticks`): the rest phases found, the gyro
+/// offsets estimated, the heading change of the turn reported.
+fn the_filter_finds_the_rest_phases_gyro_offsets_and_the_turn(
+    board: &str,
+    header: &[String],
+    rows: &[Vec<f64>],
+    rec: &Recording,
+) {
+    let col = |name: &str| header.iter().position(|c| c == name).unwrap();
+    let (t, rest, hdg) = (col("t_s"), col("filter_at_rest"), col("filter_heading_deg"));
+    // ~2 s at rest, the turn, ~2 s at rest: the Null takes the first second, the rest
+    // detector its 0.3 s hold, then rest until the turn starts; and again after it.
+    let at_rest = |from: f64, to: f64| {
+        rows.iter()
+            .filter(|r| r[t] >= from && r[t] < to)
+            .all(|r| r[rest] == 1.0)
+    };
+    let moving = |from: f64, to: f64| {
+        rows.iter()
+            .filter(|r| r[t] >= from && r[t] < to)
+            .all(|r| r[rest] == 0.0)
+    };
+    assert!(at_rest(1.35, 1.5), "{board}: rest before the turn");
+    assert!(moving(2.5, 7.5), "{board}: the turn is motion");
+    assert!(at_rest(8.4, 9.9), "{board}: rest after the turn");
+    // The heading change of the turn: the gyro z integral (357.4° Bosch, 359.8° NXP,
+    // from the log's own rest-corrected gyro), read from the filter's heading.
+    let end = rows.last().unwrap()[hdg];
+    let expected = if board == "bosch" { 357.36 } else { 359.80 };
+    assert!(
+        (end - expected).abs() < 0.3,
+        "{board}: heading after the turn {end}° vs {expected}°"
+    );
+    // Gyro offsets: the Null removed the first second's mean; what the filter adds from
+    // the rest after it is small (hundredths of °/s) and finite.
+    for axis in ["x", "y", "z"] {
+        let b = rows.last().unwrap()[col(&format!("filter_gyro_bias_{axis}_deg_s"))];
+        assert!(b.is_finite() && b.abs() < 0.05, "{board} {axis}: {b}");
+    }
+    let events = rec.entity(paths::EVENTS).texts.join("\n");
+    assert!(events.contains("filter: started, tilted"), "{events}");
+}
+
 #[test]
 fn the_gnss_ins_sim_logs_import_as_si_channels_without_ticks() {
     let dir = tempfile::tempdir().unwrap();
@@ -956,6 +1000,7 @@ fn the_gnss_ins_sim_logs_import_as_si_channels_without_ticks() {
             rows.iter().all(|r| r[b].abs() < 5.0),
             "{board}: bank stays small"
         );
+        the_filter_finds_the_rest_phases_gyro_offsets_and_the_turn(board, &header, &rows, &rec);
     }
 }
 
@@ -1302,69 +1347,6 @@ fn the_score_command_prints_every_trial_beside_the_peers() {
         "{}",
         stderr(&out)
     );
-}
-
-#[test]
-fn the_filter_finds_the_rest_phases_gyro_offsets_and_the_turn_of_the_gnss_ins_sim_logs() {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    for board in ["bosch", "nxp"] {
-        let log = shared_log(board);
-        let csv = format!("{board}-filter.csv");
-        ok(
-            run(
-                &[
-                    "import",
-                    log.to_str().unwrap(),
-                    "--preset",
-                    "gnss-ins-sim",
-                    "--save",
-                    "f.rrd",
-                    "--export",
-                    &csv,
-                ],
-                d,
-            ),
-            "import",
-        );
-        let (header, rows) = export_rows(&d.join(&csv));
-        let col = |name: &str| header.iter().position(|c| c == name).unwrap();
-        let (t, rest, hdg) = (col("t_s"), col("filter_at_rest"), col("filter_heading_deg"));
-        // ~2 s at rest, the turn, ~2 s at rest: the Null takes the first second, the rest
-        // detector its 0.3 s hold, then rest until the turn starts; and again after it.
-        let at_rest = |from: f64, to: f64| {
-            rows.iter()
-                .filter(|r| r[t] >= from && r[t] < to)
-                .all(|r| r[rest] == 1.0)
-        };
-        let moving = |from: f64, to: f64| {
-            rows.iter()
-                .filter(|r| r[t] >= from && r[t] < to)
-                .all(|r| r[rest] == 0.0)
-        };
-        assert!(at_rest(1.35, 1.5), "{board}: rest before the turn");
-        assert!(moving(2.5, 7.5), "{board}: the turn is motion");
-        assert!(at_rest(8.4, 9.9), "{board}: rest after the turn");
-        // The heading change of the turn: the gyro z integral (357.4° Bosch, 359.8° NXP,
-        // from the log's own rest-corrected gyro), read from the filter's heading.
-        let end = rows.last().unwrap()[hdg];
-        let expected = if board == "bosch" { 357.36 } else { 359.80 };
-        assert!(
-            (end - expected).abs() < 0.3,
-            "{board}: heading after the turn {end}° vs {expected}°"
-        );
-        // Gyro offsets: the Null removed the first second's mean; what the filter adds from
-        // the rest after it is small (hundredths of °/s) and finite.
-        for axis in ["x", "y", "z"] {
-            let b = rows.last().unwrap()[col(&format!("filter_gyro_bias_{axis}_deg_s"))];
-            assert!(b.is_finite() && b.abs() < 0.05, "{board} {axis}: {b}");
-        }
-        let events = decode(&d.join("f.rrd"))
-            .entity(paths::EVENTS)
-            .texts
-            .join("\n");
-        assert!(events.contains("filter: started, tilted"), "{events}");
-    }
 }
 
 #[test]

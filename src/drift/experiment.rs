@@ -2,7 +2,6 @@
 //! navigated one way) run for one seed or for many, and the errors read out 30 s and 60 s after
 //! Initialize (seed §7.1.5–7.1.7).
 
-use crate::attitude::{EulerAngles, wrap_pi};
 use crate::board::BoardDescription;
 use crate::nav::{Fed, Mechanisation, NavSettings, Navigator};
 use crate::sample::{Command, SourceItem};
@@ -11,7 +10,6 @@ use crate::source::sim::errors::ErrorSwitches;
 use crate::source::sim::scenario::Scenario;
 use crate::source::sim::{DEFAULT_POWERED_BEFORE_S, SimBoard, SimConfig};
 use anyhow::{Result, anyhow};
-use nalgebra::Vector3;
 use std::sync::Arc;
 
 /// Errors of one run at the read-out times.
@@ -122,13 +120,12 @@ impl Experiment {
                     let origin = *origin.get_or_insert(truth.position_world_m);
                     if next < READ_OUT_S.len() && reading.t_s() - *t0 >= READ_OUT_S[next] {
                         let sol = &state.levelling.solution;
-                        let up_est = sol.world_from_body.inverse() * Vector3::z();
-                        let up_true = truth.world_from_body.inverse() * Vector3::z();
-                        out.tilt_deg[next] = up_est.angle(&up_true).to_degrees();
-                        let h_true =
-                            EulerAngles::from_quaternion(&truth.world_from_body).heading_rad;
-                        out.heading_deg[next] =
-                            wrap_pi(sol.angles.heading_rad - h_true).abs().to_degrees();
+                        out.tilt_deg[next] =
+                            sol.tilt_error_rad(&truth.world_from_body).to_degrees();
+                        out.heading_deg[next] = sol
+                            .heading_error_rad(&truth.world_from_body)
+                            .abs()
+                            .to_degrees();
                         let error_m = sol.position_world_m - (truth.position_world_m - origin);
                         out.position_m[next] = error_m.norm();
                         out.vertical_m[next] = error_m.z.abs();

@@ -71,6 +71,17 @@ pub struct NavSettings {
     pub cockpit: ModeId,
 }
 
+impl NavSettings {
+    /// The modes these settings run, in order.
+    pub fn modes(&self) -> Vec<ModeId> {
+        let mut m = vec![ModeId::Levelling];
+        if self.filter.is_some() {
+            m.push(ModeId::Filter);
+        }
+        m
+    }
+}
+
 impl Default for NavSettings {
     fn default() -> Self {
         Self {
@@ -189,15 +200,6 @@ impl Navigator {
             initialized: false,
             filter_events: Vec::new(),
         }
-    }
-
-    /// The modes that run, in order.
-    pub fn modes(&self) -> Vec<ModeId> {
-        let mut m = vec![ModeId::Levelling];
-        if self.filter.is_some() {
-            m.push(ModeId::Filter);
-        }
-        m
     }
 
     pub fn filter(&self) -> Option<&Filter> {

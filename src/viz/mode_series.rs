@@ -54,6 +54,16 @@ pub fn unwrap_deg(previous: Option<f64>, heading_deg: f64) -> f64 {
     }
 }
 
+/// Values per row of an angle: the estimate, and ±1σ for a mode with a covariance.
+fn attitude_width(banded: bool) -> usize {
+    if banded { 3 } else { 1 }
+}
+
+/// Values per row of a bias: x, y, z, and each ±1σ for a mode with a covariance.
+fn bias_width(banded: bool) -> usize {
+    if banded { 9 } else { 3 }
+}
+
 /// One mode's series.
 struct ModeSeries {
     mode: ModeId,
@@ -129,7 +139,7 @@ impl NavSeries {
             let banded = mode == ModeId::Filter;
             let c = mode_rgba(mode);
             let m = mode.name();
-            let aw = if banded { 3 } else { 1 };
+            let aw = attitude_width(banded);
             for (leaf, angle) in [
                 (paths::BANK, "bank"),
                 (paths::PITCH, "pitch"),
@@ -171,7 +181,7 @@ impl NavSeries {
                 &axes(&["east", "north", "up", "norm"]),
                 &enu,
             )?;
-            let bw = if banded { 9 } else { 3 };
+            let bw = bias_width(banded);
             let bias_names = |axes_: &[&str]| -> Vec<String> {
                 let mut v: Vec<String> = axes_.iter().map(|a| format!("{a} ({m})")).collect();
                 if banded {
@@ -360,8 +370,8 @@ impl NavSeries {
             let sol = s.solution(m.mode).filter(|_| !hidden);
             let nan3 = [f64::NAN; 3];
             let Some(sol) = sol else {
-                let aw = if m.banded { 3 } else { 1 };
-                let bw = if m.banded { 9 } else { 3 };
+                let aw = attitude_width(m.banded);
+                let bw = bias_width(m.banded);
                 let a = vec![f64::NAN; aw];
                 let b = vec![f64::NAN; bw];
                 let mut rows: Vec<&[f64]> = vec![&a, &a, &a, &nan3, &nan3, &[f64::NAN; 4], &b];
@@ -394,7 +404,7 @@ impl NavSeries {
                     [angles[k], angles[k] + sd, angles[k] - sd]
                 })
                 .collect();
-            let aw = if m.banded { 3 } else { 1 };
+            let aw = attitude_width(m.banded);
             let v = sol.velocity_world_m_s;
             let p = sol.position_world_m;
             let err = match truth {
@@ -424,7 +434,7 @@ impl NavSeries {
                 sd_g.filter(|_| banded),
                 180.0 / std::f64::consts::PI,
             );
-            gb.resize(if banded { 9 } else { 3 }, f64::NAN);
+            gb.resize(bias_width(banded), f64::NAN);
             let mut ab = band(sol.accel_bias_body_m_s2, sd_a, 1.0);
             ab.resize(9, f64::NAN);
             let (vv, pp) = ([v.x, v.y, v.z], [p.x, p.y, p.z]);
@@ -441,7 +451,6 @@ impl NavSeries {
                 rows.push(&ab);
             }
             m.series.push(t_s, &rows);
-            let _ = deg;
         }
         if let (Some((series, unwrapped)), Some((a, _, _))) = (self.truth.as_mut(), truth) {
             let h = unwrap_deg(*unwrapped, a.heading_rad.to_degrees());

@@ -91,6 +91,16 @@ struct Epoch {
     fault: bool,
 }
 
+impl Epoch {
+    /// An epoch about to fill: at rest until a sample says otherwise.
+    fn start() -> Self {
+        Self {
+            rest: true,
+            ..Self::default()
+        }
+    }
+}
+
 /// The plumb line: the specific force low-passed in the world frame (first order, time
 /// constant `GravitySettings::time_constant_s`), and the attitude low-passed the same way
 /// (the accelerometer bias reaches the mean through each sample's attitude). When the filter
@@ -156,10 +166,10 @@ pub struct Filter {
     window_accel: Spread,
     window_gyro: Spread,
     window_mag: Spread,
-    window_dt: Spread,
     /// A Null is running (its samples fill the window even after a first Initialize).
     window_open: bool,
-    window_last_t: Option<f64>,
+    /// First and last sensor time of the window, s (its mean sample interval).
+    window_span_s: Option<(f64, f64)>,
     /// Stuck-channel watch: last value and since when it has not changed.
     last_values: [f64; 6],
     unchanged_since_s: [f64; 6],
@@ -172,17 +182,9 @@ pub struct Filter {
 
 impl Filter {
     pub fn new(settings: FilterSettings) -> Self {
-        let noise = match settings.noise {
-            NoiseSource::Given(n) => n,
-            NoiseSource::MeasuredAtRest { bias, floor } => ProcessNoise {
-                gyro_rad_s_rt_hz: floor.gyro_rad_s_rt_hz,
-                accel_m_s2_rt_hz: floor.accel_m_s2_rt_hz,
-                ..bias
-            },
-        };
         Self {
             settings,
-            noise,
+            noise: settings.noise.bias_figures(),
             initialized: false,
             world_from_body: UnitQuaternion::identity(),
             translation: Translation::default(),
@@ -190,19 +192,15 @@ impl Filter {
             accel_bias: Vector3::zeros(),
             p: Cov::identity(),
             previous: None,
-            epoch: Epoch {
-                rest: true,
-                ..Epoch::default()
-            },
+            epoch: Epoch::start(),
             plumb: PlumbLine::default(),
             rest: RestDetector::new(RestSettings::from_noise(0.0, 0.0)),
             mag_ref: None,
             window_accel: Spread::default(),
             window_gyro: Spread::default(),
             window_mag: Spread::default(),
-            window_dt: Spread::default(),
             window_open: false,
-            window_last_t: None,
+            window_span_s: None,
             last_values: [f64::NAN; 6],
             unchanged_since_s: [0.0; 6],
             stuck_reported: [false; 6],
@@ -238,8 +236,7 @@ impl Filter {
         self.window_accel = Spread::default();
         self.window_gyro = Spread::default();
         self.window_mag = Spread::default();
-        self.window_dt = Spread::default();
-        self.window_last_t = None;
+        self.window_span_s = None;
     }
 
     /// Initialize: align on the rest window (its means after the front end's corrections).
@@ -250,22 +247,27 @@ impl Filter {
         null_means: Option<(Vector3<f64>, Vector3<f64>)>,
         events: &mut Vec<FilterEvent>,
     ) {
-        let (f_mean, _w_mean) = null_means
-            .filter(|(f, _)| f.norm() > 0.5 * STANDARD_GRAVITY_M_S2)
-            .unwrap_or((self.window_accel.mean, self.window_gyro.mean));
-        let f_mean = if f_mean.norm() > 0.5 * STANDARD_GRAVITY_M_S2 {
-            f_mean
-        } else {
-            Vector3::z() * STANDARD_GRAVITY_M_S2
+        // The Null's mean, else the filter's own window, else (no rest seen at all) level.
+        let plausible = |f: &Vector3<f64>| f.norm() > 0.5 * STANDARD_GRAVITY_M_S2;
+        let f_mean = null_means
+            .map(|(f, _)| f)
+            .filter(plausible)
+            .or(Some(self.window_accel.mean).filter(plausible))
+            .unwrap_or(Vector3::z() * STANDARD_GRAVITY_M_S2);
+        // The window's mean sample interval (0.01 s where it had fewer than two samples).
+        let dt = match self.window_span_s {
+            Some((t0, t1)) if t1 > t0 && self.window_accel.n > 1 => {
+                (t1 - t0) / (self.window_accel.n - 1) as f64
+            }
+            _ => 0.01,
         };
         // Measured white noise where the settings ask for it.
         if let NoiseSource::MeasuredAtRest { bias, floor } = self.settings.noise {
-            let dt = self.window_dt.mean.x;
             let density = |sigma: Option<f64>, floor: f64| match sigma {
                 // White noise of density d (a datasheet's figure, the angle or velocity random
                 // walk coefficient) sampled every dt has σ² = d²/dt (IEEE Std 952, Annex C) —
                 // the same d the process noise d²·dt and the epoch means' d²/T assume.
-                Some(s) if dt > 0.0 => (s * dt.sqrt()).max(floor),
+                Some(s) => (s * dt.sqrt()).max(floor),
                 _ => floor,
             };
             self.noise = ProcessNoise {
@@ -274,11 +276,6 @@ impl Filter {
                 ..bias
             };
         }
-        let dt = if self.window_dt.n > 0 && self.window_dt.mean.x > 0.0 {
-            self.window_dt.mean.x
-        } else {
-            0.01
-        };
         // Per-sample σ for the rest detector: σ = d/√dt.
         let per_sample = |d: f64| d / dt.sqrt();
         self.rest = RestDetector::new(RestSettings::from_noise(
@@ -354,10 +351,7 @@ impl Filter {
         set(BG, [s.initial_gyro_bias_rad_s; 3]);
         set(BA, [s.initial_accel_bias_m_s2; 3]);
         self.p = p;
-        self.epoch = Epoch {
-            rest: true,
-            ..Epoch::default()
-        };
+        self.epoch = Epoch::start();
         // The rest window's mean is as good a plumb line as a full low-pass.
         self.plumb = PlumbLine {
             force_world: world_from_body * f_mean,
@@ -423,10 +417,8 @@ impl Filter {
         let mag = imu.mag_body_ut.filter(|m| m.iter().all(|v| v.is_finite()));
         let fault = self.watch_faults(imu, events);
         if !self.initialized || self.window_open {
-            if let Some(t) = self.window_last_t {
-                self.window_dt.add(&Vector3::repeat(imu.t_s - t));
-            }
-            self.window_last_t = Some(imu.t_s);
+            let first = self.window_span_s.map_or(imu.t_s, |(t0, _)| t0);
+            self.window_span_s = Some((first, imu.t_s));
             self.window_accel.add(&imu.accel_body_m_s2);
             self.window_gyro.add(&imu.gyro_body_rad_s);
             if let Some(m) = mag {
@@ -458,7 +450,9 @@ impl Filter {
             (rate0, accel0)
         };
         self.world_from_body = strapdown::quaternion_step(&self.world_from_body, &rate0, &rate, dt);
-        let force_world = self.world_from_body * force;
+        // One rotation matrix per sample for the specific force, the field and the plumb line.
+        let c = self.world_from_body.to_rotation_matrix().into_inner();
+        let force_world = c * force;
         let accel = force_world + strapdown::gravity_world_m_s2();
         self.translation.step(&accel0, &accel, dt);
         self.previous = Some((rate, accel, imu.t_s));
@@ -471,7 +465,7 @@ impl Filter {
         e.gyro_raw_body += imu.gyro_body_rad_s;
         e.turn_rad += rate * dt;
         if let Some(m) = mag {
-            e.mag_world += self.world_from_body * m;
+            e.mag_world += c * m;
             e.mag_samples += 1;
         }
         e.rest &= still;
@@ -487,8 +481,7 @@ impl Filter {
             (dt / self.settings.gravity.time_constant_s).min(1.0)
         };
         pl.force_world += (force_world - pl.force_world) * alpha;
-        pl.world_from_body +=
-            (self.world_from_body.to_rotation_matrix().into_inner() - pl.world_from_body) * alpha;
+        pl.world_from_body += (c - pl.world_from_body) * alpha;
         pl.filled_s += dt;
         if e.dt_s >= 1.0 / self.settings.epoch_hz {
             self.close_epoch(imu.t_s);
@@ -539,13 +532,7 @@ impl Filter {
     }
 
     fn close_epoch(&mut self, t_s: f64) {
-        let e = std::mem::replace(
-            &mut self.epoch,
-            Epoch {
-                rest: true,
-                ..Epoch::default()
-            },
-        );
+        let e = std::mem::replace(&mut self.epoch, Epoch::start());
         let n = f64::from(e.samples);
         let iv = Interval {
             world_from_body: self.world_from_body,
@@ -567,45 +554,33 @@ impl Filter {
         }
 
         let mut aids = AidKind::ALL.map(|k| AidRecord::idle(k, t_s));
-        // The compass first: its field was resolved with the attitude before this epoch's
-        // updates, which would otherwise be counted again in its innovation. A faulty epoch
-        // refuses it too (a saturated gyro has corrupted the attitude it was resolved with).
-        self.diagnostics.mag_disturbed = false;
-        if e.mag_samples > 0
-            && let Some(reference) = self.mag_ref
-        {
-            aids[AidKind::MagHeading.index()] = if e.fault {
-                let mut r = AidRecord::idle(AidKind::MagHeading, t_s);
-                r.status = AidStatus::RejectedSensorFault;
-                r
-            } else {
-                let field_world = e.mag_world / f64::from(e.mag_samples);
-                self.mag_heading(t_s, &reference, &field_world)
-            };
-            self.diagnostics.mag_disturbed =
-                aids[AidKind::MagHeading.index()].status == AidStatus::RejectedDisturbance;
-        }
         if e.fault {
+            // A saturated or stuck sensor corrupts every measurement of the epoch, the
+            // compass's too (its field was resolved with an attitude a saturated gyro spoilt).
             for a in aids.iter_mut() {
                 a.status = AidStatus::RejectedSensorFault;
             }
         } else {
+            // The compass first: its field was resolved with the attitude before this epoch's
+            // updates, which would otherwise be counted again in its innovation.
+            if e.mag_samples > 0
+                && let Some(reference) = self.mag_ref
+            {
+                let field_world = e.mag_world / f64::from(e.mag_samples);
+                aids[AidKind::MagHeading.index()] = self.mag_heading(t_s, &reference, &field_world);
+            }
             if e.rest {
                 aids[AidKind::ZeroVelocity.index()] = self.zero_velocity(t_s);
                 aids[AidKind::ZeroRate.index()] =
                     self.zero_rate(t_s, &(e.gyro_raw_body / n), e.dt_s);
             }
+            // After a fault the low-pass refills before it is a plumb line again.
+            if self.plumb.filled_s >= self.settings.gravity.time_constant_s {
+                aids[AidKind::Gravity.index()] = self.gravity(t_s, e.dt_s);
+            }
         }
-        aids[AidKind::Gravity.index()] = if e.fault {
-            let mut r = AidRecord::idle(AidKind::Gravity, t_s);
-            r.status = AidStatus::RejectedSensorFault;
-            r
-        } else if self.plumb.filled_s < self.settings.gravity.time_constant_s {
-            // Still filling after a fault: not yet a plumb line.
-            AidRecord::idle(AidKind::Gravity, t_s)
-        } else {
-            self.gravity(t_s, e.dt_s)
-        };
+        self.diagnostics.mag_disturbed =
+            aids[AidKind::MagHeading.index()].status == AidStatus::RejectedDisturbance;
         self.diagnostics.aids = aids;
         self.diagnostics.at_rest = e.rest;
         self.diagnostics.sensor_fault = e.fault;
