@@ -134,6 +134,7 @@ pub fn nav_settings(nav: &NavArgs, board: &BoardDescription, seed_board: bool) -
                 ..f.noise.bias_figures()
             });
         }
+        f.gps.non_holonomic = nav.nhc == OnOff::On;
         f
     });
     NavSettings {

@@ -61,6 +61,20 @@ pub struct AccuracyArgs {
     /// Board description to simulate (default: the seed's board, assets/board.toml).
     #[arg(long, value_name = "FILE.toml")]
     pub board: Option<PathBuf>,
+    /// Which read-outs: the filter without GPS (rest, dynamic, consistency), the GPS/INS drive,
+    /// or both.
+    #[arg(long, value_enum, default_value_t = AccuracyPart::All)]
+    pub part: AccuracyPart,
+}
+
+/// The parts of the `accuracy` report.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum AccuracyPart {
+    All,
+    /// At rest, circling and swinging at 70°, attitude NEES (no GPS).
+    Attitude,
+    /// The car drive with 1 Hz GPS: RMS, outages, position and velocity NEES.
+    Gps,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -167,6 +181,10 @@ pub struct NavArgs {
     /// measured in the Null's rest window for any other source.
     #[arg(long, value_name = "GYRO,ACCEL", value_parser = parse_imu_noise)]
     pub imu_noise: Option<ImuNoise>,
+    /// The non-holonomic constraint of a wheeled vehicle (no sideways or vertical velocity in
+    /// the body frame): for a board mounted in a car with its long axis forward.
+    #[arg(long, value_enum, default_value_t = OnOff::Off)]
+    pub nhc: OnOff,
 }
 
 /// White-noise densities given on the command line.
@@ -492,6 +510,7 @@ impl RunArgs {
                 filter: OnOff::On,
                 cockpit: CockpitMode::Filter,
                 imu_noise: None,
+                nhc: OnOff::Off,
             },
             out: OutputArgs::to_file(save),
         }

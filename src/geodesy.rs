@@ -1,15 +1,24 @@
-//! Latitude, longitude and altitude ↔ the world frame (ENU about an origin), with the flat-earth
-//! approximation the seed's frame implies (§6.1: a local level frame, no curvature): exact to
-//! centimetres over the few kilometres a run spans. One place for the simulator's GPS, the GPS
-//! columns of an imported log and a real receiver's NMEA fixes, so all three put a position at
-//! the same spot.
+//! Latitude, longitude and ellipsoidal height ↔ the world frame (ENU about an origin) on the
+//! WGS-84 ellipsoid, the datum every GPS receiver reports in (NIMA TR8350.2, 3rd ed., §3):
+//! geodetic → Earth-centred Earth-fixed (ECEF) → the local east-north-up frame of the origin,
+//! and back. Exact (no flat-earth approximation) at any distance: the ENU frame is the tangent
+//! plane at the origin, so a point 10 km away lies 7.8 m below it, as it truly does. One
+//! place for the simulator's GPS, the GPS columns of an imported log and a real receiver's
+//! NMEA fixes, so all three put a position at the same spot.
+//!
+//! Which fixes are plausible at all (latitude within ±90°, longitude within ±180°, not the
+//! firmware placeholder 0°, 0°) is decided here too ([`plausible`]), for every source.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
-/// Mean Earth radius, m.
-pub const EARTH_RADIUS_M: f64 = 6_371_000.0;
+/// WGS-84 semi-major axis, m.
+pub const WGS84_A_M: f64 = 6_378_137.0;
+/// WGS-84 flattening.
+pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
+/// First eccentricity squared, e² = f (2 − f).
+pub const WGS84_E2: f64 = WGS84_F * (2.0 - WGS84_F);
 
-/// A position as latitude, longitude (degrees) and altitude (m).
+/// A position as latitude, longitude (degrees) and height (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Geodetic {
     pub lat_deg: f64,
@@ -17,49 +26,188 @@ pub struct Geodetic {
     pub alt_m: f64,
 }
 
+/// Whether a reported position can be a fix: finite, inside the coordinate ranges, and not
+/// exactly 0°, 0° (what receivers and firmware print before their first fix; the real spot
+/// lies in the Gulf of Guinea, where no one will test a board).
+pub fn plausible(p: &Geodetic) -> bool {
+    p.lat_deg.is_finite()
+        && p.lon_deg.is_finite()
+        && p.alt_m.is_finite()
+        && p.lat_deg.abs() <= 90.0
+        && p.lon_deg.abs() <= 180.0
+        && (p.lat_deg, p.lon_deg) != (0.0, 0.0)
+}
+
+/// Radius of curvature in the prime vertical, N(φ), m.
+pub fn normal_radius_m(lat_deg: f64) -> f64 {
+    let s = lat_deg.to_radians().sin();
+    WGS84_A_M / (1.0 - WGS84_E2 * s * s).sqrt()
+}
+
+/// Radius of curvature in the meridian, M(φ), m: metres per radian of latitude.
+pub fn meridian_radius_m(lat_deg: f64) -> f64 {
+    let s = lat_deg.to_radians().sin();
+    WGS84_A_M * (1.0 - WGS84_E2) / (1.0 - WGS84_E2 * s * s).powf(1.5)
+}
+
+/// Earth-centred, Earth-fixed coordinates of `p`, m.
+pub fn ecef_m(p: &Geodetic) -> Vector3<f64> {
+    let (sl, cl) = p.lat_deg.to_radians().sin_cos();
+    let (so, co) = p.lon_deg.to_radians().sin_cos();
+    let n = normal_radius_m(p.lat_deg);
+    Vector3::new(
+        (n + p.alt_m) * cl * co,
+        (n + p.alt_m) * cl * so,
+        (n * (1.0 - WGS84_E2) + p.alt_m) * sl,
+    )
+}
+
+/// The geodetic position of ECEF coordinates: longitude directly, latitude and height by
+/// fixed-point iteration on φ = atan(z / (p (1 − e² N/(N + h)))), which converges to below a
+/// micrometre in four steps anywhere above the Earth's centre region (Hofmann-Wellenhof,
+/// *GNSS*, §10.2.1); eight are taken.
+pub fn geodetic_of_ecef(x: &Vector3<f64>) -> Geodetic {
+    let lon = x.y.atan2(x.x);
+    let p = x.xy().norm();
+    let mut lat = x.z.atan2(p * (1.0 - WGS84_E2));
+    let mut h = 0.0;
+    for _ in 0..8 {
+        let n = normal_radius_m(lat.to_degrees());
+        let (s, c) = lat.sin_cos();
+        // Height along the normal; near the poles from z, where p/cos φ loses precision.
+        h = if c.abs() > 1e-3 {
+            p / c - n
+        } else {
+            x.z / s - n * (1.0 - WGS84_E2)
+        };
+        lat = x.z.atan2(p * (1.0 - WGS84_E2 * n / (n + h)));
+    }
+    Geodetic {
+        lat_deg: lat.to_degrees(),
+        lon_deg: lon.to_degrees(),
+        alt_m: h,
+    }
+}
+
+/// The rotation taking ECEF vectors to east, north, up at `origin`.
+fn enu_from_ecef(origin: &Geodetic) -> Matrix3<f64> {
+    let (sl, cl) = origin.lat_deg.to_radians().sin_cos();
+    let (so, co) = origin.lon_deg.to_radians().sin_cos();
+    Matrix3::new(-so, co, 0.0, -sl * co, -sl * so, cl, cl * co, cl * so, sl)
+}
+
 /// East, north, up of `p` about `origin`, m.
 pub fn enu_about(origin: &Geodetic, p: &Geodetic) -> Vector3<f64> {
-    // Across the antimeridian, the short way round.
-    let dlon_deg = (p.lon_deg - origin.lon_deg + 540.0).rem_euclid(360.0) - 180.0;
-    Vector3::new(
-        dlon_deg.to_radians() * EARTH_RADIUS_M * origin.lat_deg.to_radians().cos(),
-        (p.lat_deg - origin.lat_deg).to_radians() * EARTH_RADIUS_M,
-        p.alt_m - origin.alt_m,
-    )
+    enu_from_ecef(origin) * (ecef_m(p) - ecef_m(origin))
 }
 
 /// The position at `enu_m` (east, north, up) about `origin`: the inverse of [`enu_about`].
 pub fn geodetic_at(origin: &Geodetic, enu_m: &Vector3<f64>) -> Geodetic {
-    Geodetic {
-        lat_deg: origin.lat_deg + (enu_m.y / EARTH_RADIUS_M).to_degrees(),
-        lon_deg: origin.lon_deg
-            + (enu_m.x / (EARTH_RADIUS_M * origin.lat_deg.to_radians().cos())).to_degrees(),
-        alt_m: origin.alt_m + enu_m.z,
-    }
+    geodetic_of_ecef(&(ecef_m(origin) + enu_from_ecef(origin).transpose() * enu_m))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    const ETH: Geodetic = Geodetic {
+        lat_deg: 47.3763,
+        lon_deg: 8.5477,
+        alt_m: 470.0,
+    };
+
     #[test]
-    fn there_and_back_and_a_degree_of_latitude() {
-        let origin = Geodetic {
-            lat_deg: 47.3763,
-            lon_deg: 8.5477,
-            alt_m: 470.0,
-        };
-        let enu = Vector3::new(-300.0, 1200.0, 15.0);
-        let back = enu_about(&origin, &geodetic_at(&origin, &enu));
-        assert!((back - enu).norm() < 1e-6, "{back:?}");
+    fn ecef_of_known_points() {
+        // On the equator at the prime meridian: the semi-major axis along x.
+        let e = ecef_m(&Geodetic {
+            lat_deg: 0.0,
+            lon_deg: 0.0,
+            alt_m: 0.0,
+        });
+        assert!((e - Vector3::new(WGS84_A_M, 0.0, 0.0)).norm() < 1e-6);
+        // The north pole: the semi-minor axis b = a (1 − f) = 6 356 752.314 m along z.
+        let n = ecef_m(&Geodetic {
+            lat_deg: 90.0,
+            lon_deg: 0.0,
+            alt_m: 0.0,
+        });
+        assert!(
+            n.xy().norm() < 1e-6 && (n.z - 6_356_752.314_245).abs() < 1e-3,
+            "{n}"
+        );
+        // An independent implementation's figure for Zurich (pymap3d 3.x,
+        // `geodetic2ecef(47.3763, 8.5477, 470.0)`).
+        let z = ecef_m(&ETH);
+        let expected = Vector3::new(4_279_250.538_676, 643_180.874_686, 4_670_541.323_949);
+        assert!((z - expected).norm() < 1e-5, "{z} vs {expected}");
+    }
+
+    #[test]
+    fn there_and_back_everywhere() {
+        for &(lat, lon, alt) in &[
+            (47.3763, 8.5477, 470.0),
+            (-33.9, 151.2, 20.0),
+            (89.9999, -120.0, 3000.0),
+            (-89.5, 179.9, -50.0),
+            (0.0, -179.99, 0.0),
+        ] {
+            let o = Geodetic {
+                lat_deg: lat,
+                lon_deg: lon,
+                alt_m: alt,
+            };
+            let g = geodetic_of_ecef(&ecef_m(&o));
+            assert!(
+                (g.lat_deg - lat).abs() < 1e-10 && (g.alt_m - alt).abs() < 1e-6,
+                "{g:?}"
+            );
+            let enu = Vector3::new(-3000.0, 12_000.0, 150.0);
+            let back = enu_about(&o, &geodetic_at(&o, &enu));
+            assert!((back - enu).norm() < 1e-6, "{back:?} at {o:?}");
+        }
+    }
+
+    #[test]
+    fn a_degree_of_latitude_and_the_curvature_below_the_tangent_plane() {
+        // One degree north of 47.38°: the meridian arc, 111.18 km, and the Earth curving away.
         let north = enu_about(
-            &origin,
+            &ETH,
             &Geodetic {
-                lat_deg: 48.3763,
-                ..origin
+                lat_deg: ETH.lat_deg + 1.0,
+                ..ETH
             },
         );
-        // One degree of latitude: 111.2 km.
-        assert!((north.y - 111_194.9).abs() < 0.1 && north.x.abs() < 1e-9);
+        let arc = meridian_radius_m(ETH.lat_deg + 0.5) * 1f64.to_radians();
+        assert!((north.y - arc).abs() < 20.0, "{} vs {arc}", north.y);
+        assert!(north.x.abs() < 1e-6);
+        // 10 km east at constant height: d²/2R ≈ 7.85 m below the tangent plane.
+        let lon_step = (10_000.0 / (normal_radius_m(ETH.lat_deg) * 47.3763f64.to_radians().cos()))
+            .to_degrees();
+        let east = enu_about(
+            &ETH,
+            &Geodetic {
+                lon_deg: ETH.lon_deg + lon_step,
+                ..ETH
+            },
+        );
+        assert!(
+            (east.x - 10_000.0).abs() < 1.0 && (east.z + 7.85).abs() < 0.05,
+            "{east}"
+        );
+    }
+
+    #[test]
+    fn placeholders_and_impossible_positions_are_not_fixes() {
+        let p = |lat_deg, lon_deg| Geodetic {
+            lat_deg,
+            lon_deg,
+            alt_m: 0.0,
+        };
+        assert!(plausible(&ETH));
+        assert!(!plausible(&p(0.0, 0.0)));
+        assert!(!plausible(&p(91.0, 8.0)));
+        assert!(!plausible(&p(47.0, 181.0)));
+        assert!(!plausible(&p(f64::NAN, 8.0)));
+        assert!(plausible(&p(0.0, 8.0)));
     }
 }

@@ -77,7 +77,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Cmd::Bench(args)) => bench::run(&args),
         Some(Cmd::Drift(args)) => drift::run(&args),
         Some(Cmd::Accuracy(args)) => {
-            lowcost_ins::accuracy::report(args.seeds, args.board.as_deref())
+            lowcost_ins::accuracy::report(args.seeds, args.board.as_deref(), args.part)
         }
         Some(Cmd::Score(args)) => lowcost_ins::score::run(&args.paths),
         Some(Cmd::Convert(args)) => commands::convert(&args),

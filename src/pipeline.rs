@@ -243,9 +243,16 @@ impl NavLoop {
     fn item(&mut self, item: SourceItem) -> Result<(), ()> {
         match item {
             SourceItem::Command { t_s, command } => self.command(t_s, command),
-            // The navigation does not use GPS yet; the fixes go to the recording, in order.
-            SourceItem::Gps(fix) => {
+            // The filter uses the fix (its records show in the next state); the fix itself and
+            // what the filter said of it go to the recording, in order.
+            SourceItem::Gps(_) => {
                 self.flush()?;
+                self.nav.feed(&item, &mut self.events);
+                let SourceItem::Gps(fix) = item else {
+                    unreachable!("matched above")
+                };
+                let t_s = fix.t_s;
+                self.send_events(t_s)?;
                 self.send(NavMsg::Gps(fix))
             }
             SourceItem::Note { t_s, level, text } => {

@@ -13,6 +13,8 @@
 //!   seeds a consistent filter's mean lies inside χ²₃ₙ(2.5 %, 97.5 %)/N (Bar-Shalom, Li,
 //!   Kirubarajan, *Estimation with Applications to Tracking and Navigation*, §5.4.2).
 
+pub mod drive;
+
 use crate::board::BoardDescription;
 use crate::nav::filter::FilterSettings;
 use crate::nav::filter::eskf::ATT;
@@ -100,7 +102,10 @@ pub fn run(board: &Arc<BoardDescription>, scenario: &str, seed: u64) -> Result<R
     let mut nees_next = 0;
     while let Some(item) = source.next_item()? {
         match item {
-            SourceItem::Gps(_) | SourceItem::Note { .. } => {}
+            SourceItem::Gps(_) | SourceItem::Note { .. } => {
+                nav.feed(&item, &mut events);
+                events.clear();
+            }
             SourceItem::Command { t_s, command } => {
                 nav.feed(&item, &mut events);
                 events.clear();
@@ -246,7 +251,12 @@ fn verdict(ok: bool) -> &'static str {
 }
 
 /// The `accuracy` command.
-pub fn report(seeds: u64, board: Option<&std::path::Path>) -> Result<()> {
+pub fn report(
+    seeds: u64,
+    board: Option<&std::path::Path>,
+    part: crate::cli::AccuracyPart,
+) -> Result<()> {
+    use crate::cli::AccuracyPart;
     let board = Arc::new(crate::app::board(board)?.description);
     let seeds: Vec<u64> = (1..=seeds).collect();
     let n = seeds.len();
@@ -255,7 +265,107 @@ pub fn report(seeds: u64, board: Option<&std::path::Path>) -> Result<()> {
         board.name
     )?;
     outln!("beside the seed's levelling on the same runs and the figures the seed measured\n")?;
-    let still = over_seeds(&board, "still", &seeds)?;
+    if part != AccuracyPart::Gps {
+        attitude_report(&board, &seeds)?;
+    }
+    if part != AccuracyPart::Attitude {
+        gps_report(&board, &seeds)?;
+    }
+    Ok(())
+}
+
+/// The GPS/INS part: the car drive (see [`drive`]).
+fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
+    let n = seeds.len();
+    outln!(
+        "\ncar drive (drive), {} Hz GPS with {} m white noise, from {} s after Initialize   filter              levelling    target",
+        drive::GPS_RATE_HZ,
+        drive::GPS_NOISE_M,
+        drive::SETTLE_S
+    )?;
+    let runs = drive::over_seeds(board, seeds, false, false)?;
+    let line = |name: &str,
+                f: &dyn Fn(&drive::DriveResult) -> [f64; 2],
+                unit: &str,
+                target: f64|
+     -> std::io::Result<()> {
+        let v: [Vec<f64>; 2] = [
+            runs.iter().map(|r| f(r)[0]).collect(),
+            runs.iter().map(|r| f(r)[1]).collect(),
+        ];
+        outln!(
+            "  {name:<40} {:>7.3} [{:>7.3}] {unit:<3} {:>10.3} {unit:<3} ≤ {target} {unit}: {}",
+            median(v[1].clone()),
+            max(&v[1]),
+            median(v[0].clone()),
+            verdict(median(v[1].clone()) <= target)
+        )
+    };
+    line("horizontal position RMS", &|r| r.position_rms_m, "m", 1.5)?;
+    line("tilt RMS", &|r| r.tilt_rms_deg, "°", 0.3)?;
+    line("heading RMS", &|r| r.heading_rms_deg, "°", 1.0)?;
+    outln!(
+        "\nGPS outage {:.0}–{:.0} s, horizontal error into it, 95th percentile [worst] over the seeds",
+        drive::OUTAGE_S.0,
+        drive::OUTAGE_S.1
+    )?;
+    for (name, nhc, targets) in [
+        ("inertial only", false, [10.0, 30.0]),
+        ("with the non-holonomic constraint", true, [10.0, 15.0]),
+    ] {
+        let runs = drive::over_seeds(board, seeds, true, nhc)?;
+        let at = |k: usize| runs.iter().map(|r| r.outage_error_m[k]).collect::<Vec<_>>();
+        let cells: Vec<String> = (0..2)
+            .map(|k| {
+                let p95 = drive::percentile(at(k), 95.0);
+                format!(
+                    "after {:.0} s {p95:.1} m [{:.1}] (≤ {} m: {})",
+                    drive::OUTAGE_READ_S[k].round(),
+                    max(&at(k)),
+                    targets[k],
+                    verdict(p95 <= targets[k])
+                )
+            })
+            .collect();
+        outln!("  {name:<36} {}", cells.join(", "))?;
+    }
+    let (lo, hi) = nees_bounds(n, 3);
+    outln!(
+        "\nposition and velocity NEES in the drive, mean over the seeds (95 % bounds: {lo:.2}–{hi:.2})"
+    )?;
+    for (name, pick) in [
+        (
+            "position",
+            &(|r: &drive::DriveResult, k: usize| r.nees_position[k])
+                as &dyn Fn(&drive::DriveResult, usize) -> f64,
+        ),
+        ("velocity", &|r: &drive::DriveResult, k: usize| {
+            r.nees_velocity[k]
+        }),
+    ] {
+        let cells: Vec<String> = (0..drive::NEES_AT_S.len())
+            .map(|k| {
+                let m = runs.iter().map(|r| pick(r, k)).sum::<f64>() / n as f64;
+                let mark = if (lo..=hi).contains(&m) {
+                    ""
+                } else if m > hi {
+                    " (over-confident)"
+                } else {
+                    " (cautious)"
+                };
+                format!("{:.0} s {m:.2}{mark}", drive::NEES_AT_S[k])
+            })
+            .collect();
+        outln!("  {name:<10} {}", cells.join(", "))?;
+    }
+    Ok(())
+}
+
+/// The part without GPS: at rest, dynamic, attitude consistency.
+fn attitude_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
+    let board = board.clone();
+    let n = seeds.len();
+    let still = over_seeds(&board, "still", seeds)?;
     let col = |f: &dyn Fn(&RunResult) -> f64| still.iter().map(f).collect::<Vec<_>>();
     let pos = [col(&|r| r.position_m[0]), col(&|r| r.position_m[1])];
     let tilt = [col(&|r| r.tilt_deg[0]), col(&|r| r.tilt_deg[1])];
@@ -305,7 +415,7 @@ pub fn report(seeds: u64, board: Option<&std::path::Path>) -> Result<()> {
     )?;
     let mut dynamic = Vec::new();
     for (scenario, seed_figure) in [("circle70", "3× static"), ("swing70", "—")] {
-        let runs = over_seeds(&board, scenario, &seeds)?;
+        let runs = over_seeds(&board, scenario, seeds)?;
         let v = [
             runs.iter().map(|r| r.tilt_rms_deg[0]).collect::<Vec<_>>(),
             runs.iter().map(|r| r.tilt_rms_deg[1]).collect::<Vec<_>>(),

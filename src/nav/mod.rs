@@ -13,6 +13,7 @@
 
 pub mod filter;
 pub mod front_end;
+pub mod gps;
 pub mod levelling;
 pub mod nulling;
 pub mod seed_mode;
@@ -172,7 +173,7 @@ pub enum Fed {
     Command(Command),
     /// A sample was navigated.
     State(NavState),
-    /// Not for the navigation (a GPS epoch, a source's note): the caller's to pass on.
+    /// Passed on to the caller (a GPS epoch, after the filter used it; a source's note).
     Passed,
 }
 
@@ -254,7 +255,14 @@ impl Navigator {
                 Fed::Command(*command)
             }
             SourceItem::Sample { reading, .. } => Fed::State(self.process(reading, events)),
-            SourceItem::Gps(_) | SourceItem::Note { .. } => Fed::Passed,
+            SourceItem::Gps(fix) => {
+                if let Some(f) = self.filter.as_mut() {
+                    f.gps(fix, &mut self.filter_events);
+                    events.extend(self.filter_events.drain(..).map(NavEvent::Filter));
+                }
+                Fed::Passed
+            }
+            SourceItem::Note { .. } => Fed::Passed,
         }
     }
 

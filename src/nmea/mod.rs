@@ -82,6 +82,23 @@ pub fn gga(f: &FixFields) -> String {
     sentence(&body)
 }
 
+/// `$GPGST`: the receiver's error estimate — range RMS, error ellipse, and the 1 σ of
+/// latitude, longitude and height (m). `sigma_enu_m` is (east, north, up).
+pub fn gst(f: &FixFields, sigma_enu_m: &nalgebra::Vector3<f64>) -> String {
+    let s = sigma_enu_m;
+    let body = format!(
+        "GPGST,{},{:.1},{:.1},{:.1},0.0,{:.2},{:.2},{:.2}",
+        utc(f.utc_s),
+        (s.x * s.x + s.y * s.y).sqrt(),
+        s.x.max(s.y),
+        s.x.min(s.y),
+        s.y,
+        s.x,
+        s.z
+    );
+    sentence(&body)
+}
+
 /// `$GPRMC`: time, status, position, speed over ground (knots), course, date.
 pub fn rmc(f: &FixFields) -> String {
     let mut body = format!("GPRMC,{}", utc(f.utc_s));

@@ -127,5 +127,44 @@ fn describe_filter_event(e: &crate::nav::filter::FilterEvent) -> (EventLevel, St
             EventLevel::Warn,
             "filter: a record that is not a number was skipped (further ones silently)".into(),
         ),
+        FilterEvent::GpsPositionSet { sigma_m } => (
+            EventLevel::Info,
+            format!("filter: position set from the first GPS fix (σ {sigma_m:.1} m)"),
+        ),
+        FilterEvent::GpsReestablished { velocity, offset } => (
+            EventLevel::Warn,
+            if *velocity {
+                format!(
+                    "filter: GPS velocity refused by the gate for 10 s; velocity re-established from the \
+                     fix ({offset:.2} m/s away)"
+                )
+            } else {
+                format!(
+                    "filter: GPS positions refused by the gate for 10 s; position re-established from \
+                     the fix ({offset:.1} m away)"
+                )
+            },
+        ),
+        FilterEvent::HeadingFromCourse { correction_deg } => (
+            EventLevel::Info,
+            format!(
+                "filter: heading taken from the GPS course over ground ({correction_deg:+.1}°)"
+            ),
+        ),
+        FilterEvent::GpsLost { .. } => (
+            EventLevel::Warn,
+            "filter: GPS fix lost — inertial only, position σ grows".into(),
+        ),
+        FilterEvent::GpsRegained { gap_s } => (
+            EventLevel::Info,
+            format!("filter: GPS fix regained after {gap_s:.1} s"),
+        ),
+        FilterEvent::GpsRefused(r) => (
+            EventLevel::Warn,
+            format!(
+                "filter: GPS fix refused: {} (further ones of this kind counted, not shown)",
+                r.describe()
+            ),
+        ),
     }
 }

@@ -7,7 +7,7 @@
 use super::columns::SeriesList;
 use super::paths::{self, mode_path, truth_path};
 use crate::attitude::EulerAngles;
-use crate::nav::filter::aid::AidKind;
+use crate::nav::filter::aid::{AID_KINDS, AidKind};
 use crate::nav::{ModeId, NavState};
 use crate::sample::SensorBias;
 use anyhow::Result;
@@ -24,17 +24,26 @@ pub fn mode_rgba(mode: ModeId) -> u32 {
 const FILTER_BAND_RGBA: u32 = 0x3aa0ff70;
 /// The filter's timeline lanes, bottom up: states, then one per aid source (in
 /// `AidKind::ALL` order).
-const LANES: [(&str, usize); 7] = [
+const LANES: [(&str, usize); STATE_LANES + AID_KINDS] = [
     ("sensor saturated or stuck", 0),
     ("magnetic disturbance", 1),
     ("at rest", 2),
-    ("gravity accepted", 3),
-    ("mag heading accepted", 4),
-    ("zero velocity accepted", 5),
-    ("zero rate accepted", 6),
+    ("GPS fix (within 2 s)", 3),
+    ("gravity accepted", 4),
+    ("mag heading accepted", 5),
+    ("zero velocity accepted", 6),
+    ("zero rate accepted", 7),
+    ("GPS position accepted", 8),
+    ("GPS velocity accepted", 9),
+    ("non-holonomic accepted", 10),
 ];
-const LANE_RGBA: [u32; 7] = [
-    0xffff40ff, 0xff4040ff, 0x40d0d0ff, 0x40d070ff, 0xd050e0ff, 0x4090ffff, 0xffa020ff,
+/// Lanes for states before the aid sources' lanes.
+const STATE_LANES: usize = 4;
+/// A fix older than this is no fix on the timeline, s (two epochs of a 1 Hz receiver).
+const GPS_LANE_AGE_S: f64 = 2.0;
+const LANE_RGBA: [u32; STATE_LANES + AID_KINDS] = [
+    0xffff40ff, 0xff4040ff, 0x40d0d0ff, 0x30e0ffff, 0x40d070ff, 0xd050e0ff, 0x4090ffff, 0xffa020ff,
+    0x30e0ffff, 0x80c0ffff, 0xc0a080ff,
 ];
 pub const TRUE_RGBA: u32 = 0x40d070ff;
 /// East, north, up, norm — a mode's own shade of each.
@@ -119,6 +128,8 @@ pub struct NavSeries {
     truth_bias: TruthBias,
     filter: Option<SeriesList>,
     levelling: SeriesList,
+    /// Time of the last GPS record plotted (each fix is plotted once).
+    last_fix_t_s: Option<f64>,
 }
 
 fn names(rec: &RecordingStream, entity: &str, names: &[String], colors: &[u32]) -> Result<()> {
@@ -306,7 +317,12 @@ impl NavSeries {
                 .collect();
             names(rec, paths::NAV_FILTER_LANES, &lanes, &LANE_RGBA)?;
             let kinds: Vec<String> = AidKind::ALL.iter().map(|k| k.name().to_string()).collect();
-            names(rec, paths::NAV_FILTER_TEST_RATIO, &kinds, &LANE_RGBA[3..])?;
+            names(
+                rec,
+                paths::NAV_FILTER_TEST_RATIO,
+                &kinds,
+                &LANE_RGBA[STATE_LANES..],
+            )?;
             let mut entities = vec![
                 (paths::NAV_FILTER_ATTITUDE_SIGMA.to_string(), 3),
                 (paths::NAV_FILTER_POSITION_SIGMA.to_string(), 3),
@@ -350,6 +366,7 @@ impl NavSeries {
             truth_bias,
             filter,
             levelling,
+            last_fix_t_s: None,
         })
     }
 
@@ -486,20 +503,42 @@ impl NavSeries {
                 crate::nav::filter::aid::AidStatus::Idle => None,
                 st => Some(!st.is_rejected()),
             };
-            let mut lanes = [
-                lane(0.0, Some(d.sensor_fault)),
-                lane(1.0, Some(d.mag_disturbed)),
-                lane(2.0, Some(d.at_rest)),
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-            ];
+            let mut lanes = [f64::NAN; STATE_LANES + AID_KINDS];
+            lanes[0] = lane(0.0, Some(d.sensor_fault));
+            lanes[1] = lane(1.0, Some(d.mag_disturbed));
+            lanes[2] = lane(2.0, Some(d.at_rest));
+            lanes[3] = lane(3.0, d.gps_fix_age_s.map(|a| a <= GPS_LANE_AGE_S));
             for (k, a) in d.aids.iter().enumerate() {
-                lanes[3 + k] = lane((3 + k) as f64, status(a));
+                let k = STATE_LANES + k;
+                lanes[k] = lane(k as f64, status(a));
             }
-            let ratios = d.aids.map(|a| nan(a.test_ratio));
-            let innovations = d.aids.map(|a| a.innovation.map(nan));
+            // A GPS record stays until the next fix: its innovation and ratio are plotted
+            // once, in the first frame after the fix, so each fix is one point.
+            let fresh = |a: &crate::nav::filter::aid::AidRecord| {
+                !a.kind.per_fix() || self.last_fix_t_s.is_none_or(|t| a.t_s > t)
+            };
+            let shown = d.aids.map(|a| fresh(&a));
+            let ratios = std::array::from_fn::<f64, AID_KINDS, _>(|k| {
+                if shown[k] {
+                    nan(d.aids[k].test_ratio)
+                } else {
+                    f64::NAN
+                }
+            });
+            let innovations = std::array::from_fn::<[f64; 3], AID_KINDS, _>(|k| {
+                if shown[k] {
+                    d.aids[k].innovation.map(nan)
+                } else {
+                    [f64::NAN; 3]
+                }
+            });
+            if let Some(a) = d
+                .aids
+                .iter()
+                .find(|a| a.kind.per_fix() && shown[a.kind.index()])
+            {
+                self.last_fix_t_s = Some(a.t_s);
+            }
             let mut rows: Vec<&[f64]> = vec![&att, &pos, &lanes, &ratios];
             for i in &innovations {
                 rows.push(i);

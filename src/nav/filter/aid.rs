@@ -14,15 +14,33 @@ pub enum AidKind {
     ZeroVelocity,
     /// Zero angular rate while still: the gyros then read their bias.
     ZeroRate,
+    /// A GPS fix's position (at the antenna, through the lever arm).
+    GpsPosition,
+    /// A GPS fix's horizontal velocity (speed and course over ground).
+    GpsVelocity,
+    /// A wheeled vehicle's non-holonomic constraint: no sideways, no vertical velocity in the
+    /// body frame (optional, `--nhc on`).
+    NonHolonomic,
 }
 
+/// Number of aid sources.
+pub const AID_KINDS: usize = 7;
+
 impl AidKind {
-    pub const ALL: [AidKind; 4] = [
+    pub const ALL: [AidKind; AID_KINDS] = [
         AidKind::Gravity,
         AidKind::MagHeading,
         AidKind::ZeroVelocity,
         AidKind::ZeroRate,
+        AidKind::GpsPosition,
+        AidKind::GpsVelocity,
+        AidKind::NonHolonomic,
     ];
+
+    /// Measured once per GPS fix (not per filter epoch): its record stays until the next fix.
+    pub fn per_fix(self) -> bool {
+        matches!(self, AidKind::GpsPosition | AidKind::GpsVelocity)
+    }
 
     /// Name in entity paths and the export.
     pub fn name(self) -> &'static str {
@@ -31,6 +49,9 @@ impl AidKind {
             AidKind::MagHeading => "mag_heading",
             AidKind::ZeroVelocity => "zero_velocity",
             AidKind::ZeroRate => "zero_rate",
+            AidKind::GpsPosition => "gps_position",
+            AidKind::GpsVelocity => "gps_velocity",
+            AidKind::NonHolonomic => "non_holonomic",
         }
     }
 
@@ -58,6 +79,13 @@ pub enum AidStatus {
     RejectedGate,
     /// A sensor read at its range (saturated) or stopped changing (stuck) in this epoch.
     RejectedSensorFault,
+    /// The GPS fix was refused before any test: see [`crate::nav::gps::GpsRefusal`].
+    RejectedFix,
+    /// The board moves by the GPS (or by the GPS-aided velocity, in an outage) though the
+    /// rest detector finds it still, or the specific force is not the plumb line while it
+    /// moves: a car at constant speed on a smooth road feels neither acceleration nor
+    /// rotation, and its accelerations are carried by the GPS velocity.
+    RejectedMoving,
 }
 
 impl AidStatus {
@@ -86,6 +114,8 @@ impl AidStatus {
             AidStatus::RejectedDisturbance => "rejected: magnetic disturbance",
             AidStatus::RejectedGate => "rejected: innovation gate",
             AidStatus::RejectedSensorFault => "rejected: sensor saturated or stuck",
+            AidStatus::RejectedFix => "rejected: implausible fix",
+            AidStatus::RejectedMoving => "rejected: the GPS says the board moves",
         }
     }
 }

@@ -24,21 +24,26 @@ pub mod rest;
 pub mod settings;
 
 use crate::consts::STANDARD_GRAVITY_M_S2;
+use crate::nav::gps::{GpsReader, GpsRefusal};
 use crate::nav::solution::{Sigma, Solution};
 use crate::nav::strapdown::{self, Translation};
+use crate::sample::GpsFix;
 use crate::sample::SiSample;
-use aid::{AidKind, AidRecord, AidStatus, CHI2_GATE_999};
+use aid::{AID_KINDS, AidKind, AidRecord, AidStatus, CHI2_GATE_999};
 use eskf::{ATT, BA, BG, Cov, ErrorVector, Interval, N, POS, ProcessNoise, VEL, skew};
 use mag::{MagCheck, MagReference};
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 use rest::{RestDetector, RestSettings};
-pub use settings::{FilterSettings, GravitySettings, NoiseSource};
+pub use settings::{FilterSettings, GpsSettings, GravitySettings, NoiseSource};
 
 /// A read-only snapshot of the filter for the visualiser and the tests.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilterDiagnostics {
-    /// The latest record of each aid source (index: [`AidKind::index`]).
-    pub aids: [AidRecord; 4],
+    /// The latest record of each aid source (index: [`AidKind::index`]); a GPS record stays
+    /// until the next fix.
+    pub aids: [AidRecord; AID_KINDS],
+    /// Seconds since the last usable GPS fix (None: no fix was ever used).
+    pub gps_fix_age_s: Option<f64>,
     /// The rest detector finds the board still.
     pub at_rest: bool,
     /// The last magnetometer epoch was rejected as disturbed.
@@ -66,6 +71,19 @@ pub enum FilterEvent {
     Stuck { channel: &'static str },
     /// Input that is not a number reached the filter and was skipped.
     NonFinite,
+    /// The position was set from a GPS fix (the first after Initialize), σ horizontal, m.
+    GpsPositionSet { sigma_m: f64 },
+    /// GPS fixes were refused by the gate for `GpsSettings::reacquire_s`: the position (or
+    /// velocity) was re-established from the fix, which lay `offset` away (m or m/s).
+    GpsReestablished { velocity: bool, offset: f64 },
+    /// The heading was taken from the GPS course over ground, moving it by `correction_deg`.
+    HeadingFromCourse { correction_deg: f64 },
+    /// The receiver lost its fix (an outage) at `t_s`.
+    GpsLost { t_s: f64 },
+    /// A fix again after `gap_s` without one.
+    GpsRegained { gap_s: f64 },
+    /// A fix was refused before any test (first of each kind; all are counted).
+    GpsRefused(GpsRefusal),
 }
 
 /// A channel that keeps one exact value this long is stuck: sensor noise makes every live
@@ -177,8 +195,49 @@ pub struct Filter {
     saturation_reported: [bool; 2],
     non_finite_reported: bool,
     non_finite_skipped: u64,
+    gps: GpsState,
     diagnostics: FilterDiagnostics,
 }
+
+/// The filter's GPS bookkeeping.
+#[derive(Debug, Clone, Default)]
+struct GpsState {
+    reader: GpsReader,
+    /// The position has been set from a fix since Initialize.
+    position_set: bool,
+    /// Since when fixes were refused by the gate, fix after fix: [position, velocity], s.
+    rejected_since_s: [Option<f64>; 2],
+    /// Time of the last usable fix, s.
+    last_fix_t_s: Option<f64>,
+    /// Whether the last epoch had a fix (None before the first).
+    had_fix: Option<bool>,
+    lost_at_s: Option<f64>,
+    refusal_reported: [bool; 4],
+    /// The last fix's horizontal velocity and its time, s.
+    last_velocity: Option<(f64, nalgebra::Vector2<f64>)>,
+}
+
+impl GpsState {
+    /// The GPS says the board moves: a fix of the last `GPS_MOVING_WITHIN_S` has a speed
+    /// beyond 3σ of its velocity noise.
+    fn says_moving(&self, t_s: f64) -> bool {
+        self.last_velocity.is_some_and(|(t, v)| {
+            t_s - t <= GPS_MOVING_WITHIN_S && v.norm() > 3.0 * crate::nav::gps::VELOCITY_SIGMA_M_S
+        })
+    }
+}
+
+/// What the plumb line's horizontal part may show beyond the tilt's 3σ in a GPS run, m/s²:
+/// three times the low-passed noise of a consumer accelerometer (≈ 0.03 m/s² over 2 s) plus
+/// the residual bias wander.
+const GPS_RUN_PLUMB_SLACK_M_S2: f64 = 0.1;
+
+/// Horizontal speed of the GPS-aided velocity above which the board moves, m/s: ten times
+/// the fixes' velocity σ.
+const AIDED_MOVING_M_S: f64 = 1.0;
+
+/// How long a GPS velocity speaks for the board's motion, s: one and a half fixes at 1 Hz.
+const GPS_MOVING_WITHIN_S: f64 = 1.5;
 
 impl Filter {
     pub fn new(settings: FilterSettings) -> Self {
@@ -207,8 +266,10 @@ impl Filter {
             saturation_reported: [false; 2],
             non_finite_reported: false,
             non_finite_skipped: 0,
+            gps: GpsState::default(),
             diagnostics: FilterDiagnostics {
                 aids: AidKind::ALL.map(|k| AidRecord::idle(k, 0.0)),
+                gps_fix_age_s: None,
                 at_rest: false,
                 mag_disturbed: false,
                 sensor_fault: false,
@@ -359,6 +420,11 @@ impl Filter {
             filled_s: self.settings.gravity.time_constant_s,
         };
         self.rest.reset();
+        // The position is the world origin until a fix says where the board is.
+        self.gps = GpsState {
+            reader: std::mem::take(&mut self.gps.reader),
+            ..GpsState::default()
+        };
         self.initialized = true;
         self.window_open = false;
         events.push(FilterEvent::Started {
@@ -457,7 +523,7 @@ impl Filter {
         self.translation.step(&accel0, &accel, dt);
         self.previous = Some((rate, accel, imu.t_s));
 
-        let still = self.rest.update(imu.t_s, rate.norm(), force.norm());
+        let still = self.rest.update(imu.t_s, rate.norm(), &force);
         let e = &mut self.epoch;
         e.samples += 1;
         e.dt_s += dt;
@@ -553,11 +619,18 @@ impl Filter {
             self.p[(ATT + k, ATT + k)] += scale_var;
         }
 
-        let mut aids = AidKind::ALL.map(|k| AidRecord::idle(k, t_s));
+        // The GPS records are the fixes' (kept until the next); the others are this epoch's.
+        let mut aids = AidKind::ALL.map(|k| {
+            if k.per_fix() {
+                self.diagnostics.aids[k.index()]
+            } else {
+                AidRecord::idle(k, t_s)
+            }
+        });
         if e.fault {
             // A saturated or stuck sensor corrupts every measurement of the epoch, the
             // compass's too (its field was resolved with an attitude a saturated gyro spoilt).
-            for a in aids.iter_mut() {
+            for a in aids.iter_mut().filter(|a| !a.kind.per_fix()) {
                 a.status = AidStatus::RejectedSensorFault;
             }
         } else {
@@ -569,16 +642,34 @@ impl Filter {
                 let field_world = e.mag_world / f64::from(e.mag_samples);
                 aids[AidKind::MagHeading.index()] = self.mag_heading(t_s, &reference, &field_world);
             }
-            if e.rest {
+            let gps_moving = self.gps.says_moving(t_s);
+            let moving = gps_moving || self.moving_by_aided_velocity();
+            if e.rest && moving {
+                aids[AidKind::ZeroVelocity.index()].status = AidStatus::RejectedMoving;
+                aids[AidKind::ZeroRate.index()] =
+                    self.zero_rate(t_s, &(e.gyro_raw_body / n), e.dt_s);
+            } else if e.rest {
                 aids[AidKind::ZeroVelocity.index()] = self.zero_velocity(t_s);
                 aids[AidKind::ZeroRate.index()] =
                     self.zero_rate(t_s, &(e.gyro_raw_body / n), e.dt_s);
             }
             // After a fault the low-pass refills before it is a plumb line again.
-            if self.plumb.filled_s >= self.settings.gravity.time_constant_s {
+            if self.gps.position_set && (moving || !e.rest) {
+                // In a run with GPS the plumb line is used at rest only. Moving, the velocity
+                // fixes carry the tilt (a tilt error shows as g·δθ of horizontal acceleration),
+                // while the plumb line would take the board's own accelerations for tilt — the
+                // seed's carousel problem (§7.1.6), and worse in a car: a smooth acceleration
+                // of 1.5 m/s² changes |f| by 0.1 m/s², below what the norm test and the rest
+                // detector see (measured in the drive: 1.2° of pitch at every start).
+                aids[AidKind::Gravity.index()].status = AidStatus::RejectedMoving;
+            } else if self.plumb.filled_s >= self.settings.gravity.time_constant_s {
                 aids[AidKind::Gravity.index()] = self.gravity(t_s, e.dt_s);
             }
+            if self.settings.gps.non_holonomic && !e.rest {
+                aids[AidKind::NonHolonomic.index()] = self.non_holonomic(t_s);
+            }
         }
+        self.diagnostics.gps_fix_age_s = self.gps.last_fix_t_s.map(|t| t_s - t);
         self.diagnostics.mag_disturbed =
             aids[AidKind::MagHeading.index()].status == AidStatus::RejectedDisturbance;
         self.diagnostics.aids = aids;
@@ -646,6 +737,282 @@ impl Filter {
         if let Some((rate, accel, t)) = self.previous {
             self.previous = Some((rate - v(BG), accel, t));
         }
+    }
+
+    /// A GPS epoch: position and, where the fix has it, horizontal velocity, each gated and
+    /// used, or re-established when the gate has refused the fixes for
+    /// `GpsSettings::reacquire_s`. Returns the two aid records.
+    ///
+    /// The fix lies between the last sample and the next (the sources deliver items in time
+    /// order), so the nominal state is moved to the fix's time by its velocity; the covariance
+    /// is the one of the last epoch, at most one epoch (20 ms) old.
+    pub fn gps(&mut self, fix: &GpsFix, events: &mut Vec<FilterEvent>) -> [AidRecord; 2] {
+        let mut pos = AidRecord::idle(AidKind::GpsPosition, fix.t_s);
+        let mut vel = AidRecord::idle(AidKind::GpsVelocity, fix.t_s);
+        if !self.initialized {
+            return [pos, vel];
+        }
+        let speed = self.translation.velocity_world_m_s.norm();
+        let m = match self.gps.reader.read(fix, speed) {
+            Ok(m) => m,
+            Err(refusal) => {
+                if refusal == GpsRefusal::NoFix {
+                    if self.gps.had_fix == Some(true) {
+                        events.push(FilterEvent::GpsLost { t_s: fix.t_s });
+                        self.gps.lost_at_s = Some(fix.t_s);
+                    }
+                    self.gps.had_fix = Some(false);
+                } else {
+                    pos.status = AidStatus::RejectedFix;
+                    vel.status = AidStatus::RejectedFix;
+                    if !self.gps.refusal_reported[refusal.index()] {
+                        self.gps.refusal_reported[refusal.index()] = true;
+                        events.push(FilterEvent::GpsRefused(refusal));
+                    }
+                }
+                self.keep_gps_records(pos, vel);
+                return [pos, vel];
+            }
+        };
+        if self.gps.had_fix == Some(false)
+            && let Some(lost) = self.gps.lost_at_s.take()
+        {
+            events.push(FilterEvent::GpsRegained {
+                gap_s: m.t_s - lost,
+            });
+        }
+        self.gps.had_fix = Some(true);
+        self.gps.last_fix_t_s = Some(m.t_s);
+        let t_now = self.previous.map_or(m.t_s, |p| p.2);
+        let ahead_s = m.t_s - t_now;
+        let c = self.world_from_body.to_rotation_matrix().into_inner();
+        let lever_world = c * self.settings.gps.lever_arm_body_m;
+        let v = self.translation.velocity_world_m_s;
+
+        // Position.
+        pos.observation = m.position_world_m.into();
+        let predicted = self.translation.position_world_m + v * ahead_s + lever_world;
+        let var = m.sigma_m.map(|s| s * s);
+        if !self.gps.position_set {
+            // Where the board is in the GPS's world is not known before the first fix.
+            let y = m.position_world_m - predicted;
+            pos.innovation = y.into();
+            pos.variance = var.into();
+            self.reset_block(
+                POS,
+                &(self.translation.position_world_m + y),
+                &var,
+                [true; 3],
+            );
+            pos.status = AidStatus::Reset;
+            self.gps.position_set = true;
+            events.push(FilterEvent::GpsPositionSet {
+                sigma_m: m.sigma_m.x.max(m.sigma_m.y),
+            });
+        } else {
+            let mut h = SMatrix::<f64, 3, N>::zeros();
+            h.fixed_view_mut::<3, 3>(0, POS)
+                .copy_from(&Matrix3::identity());
+            // The antenna at C·l: a rotation δθ moves it by δθ × (C l) = −[C l]× δθ.
+            h.fixed_view_mut::<3, 3>(0, ATT)
+                .copy_from(&(-skew(&lever_world)));
+            let h = h + self.velocity_shift(ahead_s);
+            let y = m.position_world_m - predicted;
+            self.try_update(&mut pos, &h, &Matrix3::from_diagonal(&var), &y);
+            if self.persistently_rejected(0, &pos) {
+                self.reset_block(
+                    POS,
+                    &(self.translation.position_world_m + y),
+                    &var,
+                    [true; 3],
+                );
+                pos.status = AidStatus::Reset;
+                events.push(FilterEvent::GpsReestablished {
+                    velocity: false,
+                    offset: y.norm(),
+                });
+            }
+        }
+
+        // Horizontal velocity.
+        if let Some(vh) = m.velocity_world_m_s {
+            self.gps.last_velocity = Some((m.t_s, vh));
+            vel.observation = [vh.x, vh.y, f64::NAN];
+            let var_v = crate::nav::gps::VELOCITY_SIGMA_M_S.powi(2);
+            let heading_sigma = self.p[(ATT + 2, ATT + 2)].max(0.0).sqrt();
+            let gs = self.settings.gps;
+            let fast = vh.norm() >= gs.course_heading_min_speed_m_s;
+            if fast && heading_sigma > gs.course_heading_above_sigma_rad {
+                self.heading_from_course(&vh, events);
+            }
+            let v = self.translation.velocity_world_m_s;
+            let y = nalgebra::Vector2::new(vh.x - v.x, vh.y - v.y);
+            let mut h = SMatrix::<f64, 2, N>::zeros();
+            h[(0, VEL)] = 1.0;
+            h[(1, VEL + 1)] = 1.0;
+            let r = nalgebra::Matrix2::identity() * var_v;
+            self.try_update(&mut vel, &h, &r, &y);
+            vel.innovation[2] = f64::NAN;
+            if self.persistently_rejected(1, &vel) {
+                // Re-establish the horizontal velocity; the heading with it where the board
+                // moves fast enough for the course to say where it points (a heading far off
+                // is what keeps a velocity from fitting).
+                if fast {
+                    self.heading_from_course(&vh, events);
+                }
+                let v = self.translation.velocity_world_m_s;
+                self.reset_block(
+                    VEL,
+                    &Vector3::new(vh.x, vh.y, v.z),
+                    &Vector3::new(var_v, var_v, self.p[(VEL + 2, VEL + 2)]),
+                    [true, true, false],
+                );
+                vel.status = AidStatus::Reset;
+                events.push(FilterEvent::GpsReestablished {
+                    velocity: true,
+                    offset: y.norm(),
+                });
+            }
+        }
+        self.keep_gps_records(pos, vel);
+        [pos, vel]
+    }
+
+    /// In a run with GPS, the GPS-aided velocity outranks the rest detector in an outage:
+    /// beyond `AIDED_MOVING_M_S` horizontally the board moves (a car in a tunnel at constant
+    /// speed feels neither acceleration nor rotation), and neither a zero-velocity update nor
+    /// a reset applies. A car that stops in the tunnel brakes first, and the velocity follows
+    /// the braking; only what the velocity drifted since the last fix (≈ 0.05 m/s per second
+    /// on the seed's board) can keep a stopped car "moving" until the fixes return. The filter's
+    /// σ is not used here: it grows faster than the error in an outage (cautious, measured:
+    /// σ 2.5 m/s for an error of 1 m/s after 20 s), and a 3σ test ended "moving" mid-tunnel.
+    /// Without GPS the rest detector decides alone, as before: an unaided velocity is no
+    /// evidence.
+    fn moving_by_aided_velocity(&self) -> bool {
+        self.gps.position_set && self.translation.velocity_world_m_s.xy().norm() > AIDED_MOVING_M_S
+    }
+
+    /// The part of the position measurement's H that comes from moving the state to the fix's
+    /// time: δp(t + Δt) = δp + Δt·δv.
+    fn velocity_shift(&self, ahead_s: f64) -> SMatrix<f64, 3, N> {
+        let mut h = SMatrix::<f64, 3, N>::zeros();
+        h.fixed_view_mut::<3, 3>(0, VEL)
+            .copy_from(&(Matrix3::identity() * ahead_s));
+        h
+    }
+
+    fn keep_gps_records(&mut self, pos: AidRecord, vel: AidRecord) {
+        self.diagnostics.aids[AidKind::GpsPosition.index()] = pos;
+        self.diagnostics.aids[AidKind::GpsVelocity.index()] = vel;
+        self.diagnostics.gps_fix_age_s = self.gps.last_fix_t_s.map(|t| pos.t_s - t);
+    }
+
+    /// Whether the gate has refused this quantity's fixes for `reacquire_s` without a break
+    /// (`which`: 0 position, 1 velocity); an accepted fix ends the run.
+    fn persistently_rejected(&mut self, which: usize, rec: &AidRecord) -> bool {
+        let since = &mut self.gps.rejected_since_s[which];
+        if rec.status != AidStatus::RejectedGate {
+            *since = None;
+            return false;
+        }
+        let t0 = *since.get_or_insert(rec.t_s);
+        if rec.t_s - t0 >= self.settings.gps.reacquire_s {
+            *since = None;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Set the axes `which` of a 3-state block to `value` with variance `var`, cutting their
+    /// correlations: the state is re-established from a measurement, not updated (the
+    /// linearisation that would relate it to the others is not valid that far out).
+    fn reset_block(
+        &mut self,
+        start: usize,
+        value: &Vector3<f64>,
+        var: &Vector3<f64>,
+        which: [bool; 3],
+    ) {
+        for k in 0..3 {
+            if !which[k] {
+                continue;
+            }
+            let i = start + k;
+            for j in 0..N {
+                self.p[(i, j)] = 0.0;
+                self.p[(j, i)] = 0.0;
+            }
+            self.p[(i, i)] = var[k];
+            let target = match start {
+                POS => &mut self.translation.position_world_m,
+                VEL => &mut self.translation.velocity_world_m_s,
+                _ => unreachable!("only position and velocity are re-established"),
+            };
+            target[k] = value[k];
+        }
+    }
+
+    /// Turn the attitude about the world's up so that the long axis (body y) points along the
+    /// course over ground `v_en` (east, north): what a board carried or mounted facing the
+    /// way it moves shows of its heading. The heading's correlations are cut and its σ set.
+    fn heading_from_course(
+        &mut self,
+        v_en: &nalgebra::Vector2<f64>,
+        events: &mut Vec<FilterEvent>,
+    ) {
+        let long_axis = self.world_from_body * Vector3::y();
+        if long_axis.xy().norm() < 0.5 {
+            // Pointing up or down: the course says nothing of where the long axis points.
+            return;
+        }
+        let heading = long_axis.x.atan2(long_axis.y);
+        let course = v_en.x.atan2(v_en.y);
+        let correction = crate::attitude::wrap_pi(course - heading);
+        // A heading (clockwise from north) grows by a turn about −up.
+        let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -correction);
+        self.world_from_body = turn * self.world_from_body;
+        self.plumb.force_world = turn * self.plumb.force_world;
+        self.plumb.world_from_body =
+            turn.to_rotation_matrix().into_inner() * self.plumb.world_from_body;
+        let i = ATT + 2;
+        for j in 0..N {
+            self.p[(i, j)] = 0.0;
+            self.p[(j, i)] = 0.0;
+        }
+        let course_sigma = crate::nav::gps::VELOCITY_SIGMA_M_S / v_en.norm().max(1e-3);
+        self.p[(i, i)] = course_sigma.powi(2) + self.settings.gps.course_heading_sigma_rad.powi(2);
+        events.push(FilterEvent::HeadingFromCourse {
+            correction_deg: correction.to_degrees(),
+        });
+    }
+
+    /// A wheeled vehicle neither slides sideways nor lifts off: the body-frame velocity's
+    /// x (right) and z (up) are zero. With C_true = (I + [δθ]×) C, v_b = Cᵀv + Cᵀ[v]× δθ, so
+    /// H = Cᵀ on the velocity and Cᵀ[v]× on the attitude, rows x and z.
+    fn non_holonomic(&mut self, t_s: f64) -> AidRecord {
+        let mut rec = AidRecord::idle(AidKind::NonHolonomic, t_s);
+        let ct = self
+            .world_from_body
+            .to_rotation_matrix()
+            .into_inner()
+            .transpose();
+        let v = self.translation.velocity_world_m_s;
+        let v_body = ct * v;
+        rec.observation = [0.0, 0.0, f64::NAN];
+        let att = ct * skew(&v);
+        let mut h = SMatrix::<f64, 2, N>::zeros();
+        for (row, axis) in [(0, 0), (1, 2)] {
+            for k in 0..3 {
+                h[(row, VEL + k)] = ct[(axis, k)];
+                h[(row, ATT + k)] = att[(axis, k)];
+            }
+        }
+        let r = nalgebra::Matrix2::identity() * self.settings.gps.non_holonomic_sigma_m_s.powi(2);
+        let y = nalgebra::Vector2::new(-v_body.x, -v_body.z);
+        self.try_update(&mut rec, &h, &r, &y);
+        rec.innovation[2] = f64::NAN;
+        rec
     }
 
     fn zero_velocity(&mut self, t_s: f64) -> AidRecord {
@@ -716,6 +1083,19 @@ impl Filter {
         if deviation > gs.reject_fraction * g {
             rec.status = AidStatus::RejectedAcceleration;
             return rec;
+        }
+        // In a run with GPS the plumb line serves a board at rest only, and a car that starts
+        // off gently (1 m/s²) is "still" to the norm test and the rest detector for half a
+        // second: there the low-pass's horizontal part is held to what the tilt's own 3σ and
+        // the noise explain, beyond which it is acceleration.
+        if self.gps.position_set {
+            let tilt_sigma = (self.p[(ATT, ATT)] + self.p[(ATT + 1, ATT + 1)])
+                .max(0.0)
+                .sqrt();
+            if f_world.xy().norm() > 3.0 * tilt_sigma * g + GPS_RUN_PLUMB_SLACK_M_S2 {
+                rec.status = AidStatus::RejectedAcceleration;
+                return rec;
+            }
         }
         let up = Vector3::new(0.0, 0.0, g);
         let mut h = SMatrix::<f64, 3, N>::zeros();
@@ -954,6 +1334,125 @@ mod tests {
         );
         let drift = (f.solution().angles.heading_rad - h0).to_degrees().abs();
         assert!(drift < 0.05, "heading dragged by {drift}°");
+    }
+
+    fn gps_fix(t_s: f64, p: Option<Vector3<f64>>) -> GpsFix {
+        GpsFix {
+            t_s,
+            position_world_m: p,
+            accuracy_m: 2.0,
+            satellites: 8,
+            nmea: Vec::new(),
+        }
+    }
+
+    /// A still board with 1 Hz fixes at `fix_at(t)`; returns the records of every fix.
+    fn still_with_fixes(
+        seconds: usize,
+        fix_at: &dyn Fn(f64) -> Option<Vector3<f64>>,
+        ev: &mut Vec<FilterEvent>,
+    ) -> (Filter, Vec<[AidRecord; 2]>) {
+        let truth = UnitQuaternion::identity();
+        let (mut f, mut t) = aligned(&truth, FilterSettings::for_unknown_imu());
+        let mut records = Vec::new();
+        for k in 0..seconds * 100 {
+            if k % 100 == 0 {
+                records.push(f.gps(&gps_fix(t, fix_at(t)), ev));
+            }
+            f.process(&sample(t, &truth, Vector3::zeros()), ev);
+            t += 0.01;
+        }
+        (f, records)
+    }
+
+    #[test]
+    fn the_first_fix_sets_the_position_and_a_100_m_jump_is_refused_by_the_gate() {
+        let home = Vector3::new(120.0, -40.0, 3.0);
+        let mut ev = Vec::new();
+        let (f, recs) = still_with_fixes(
+            30,
+            &|t| {
+                Some(if (19.5..20.5).contains(&t) {
+                    home + Vector3::new(100.0, 0.0, 0.0)
+                } else {
+                    home
+                })
+            },
+            &mut ev,
+        );
+        assert_eq!(recs[0][0].status, AidStatus::Reset);
+        assert!(
+            matches!(ev[0], FilterEvent::GpsPositionSet { .. }),
+            "{ev:?}"
+        );
+        let statuses: Vec<_> = recs
+            .iter()
+            .map(|r| (r[0].status, r[0].test_ratio))
+            .collect();
+        assert!(
+            recs[1..19]
+                .iter()
+                .all(|r| r[0].status == AidStatus::Accepted),
+            "{statuses:?}"
+        );
+        // The fix at 20 s (index 19; the first is at 1 s).
+        assert_eq!(recs[19][0].status, AidStatus::RejectedGate);
+        assert!(recs[19][0].test_ratio > 1000.0);
+        assert_eq!(recs[20][0].status, AidStatus::Accepted);
+        assert!((f.solution().position_world_m - home).norm() < 0.05);
+    }
+
+    #[test]
+    fn an_outage_is_reported_the_sigma_grows_and_a_lasting_offset_is_taken_after_ten_seconds() {
+        let home = Vector3::new(5.0, 5.0, 0.0);
+        let moved = home + Vector3::new(0.0, 50.0, 0.0);
+        let mut ev = Vec::new();
+        let (f, recs) = still_with_fixes(
+            40,
+            &|t| match t {
+                t if (9.5..14.5).contains(&t) => None,
+                t if t >= 19.5 => Some(moved),
+                _ => Some(home),
+            },
+            &mut ev,
+        );
+        assert!(ev.iter().any(|e| matches!(e, FilterEvent::GpsLost { .. })));
+        assert!(ev.iter().any(
+            |e| matches!(e, FilterEvent::GpsRegained { gap_s } if (*gap_s - 5.0).abs() < 1e-6)
+        ));
+        // Refused from 20 s on, fix after fix, then re-established 10 s later.
+        assert!(
+            recs[19..29]
+                .iter()
+                .all(|r| r[0].status == AidStatus::RejectedGate)
+        );
+        assert_eq!(recs[29][0].status, AidStatus::Reset);
+        assert!(ev.iter().any(|e| matches!(
+            e,
+            FilterEvent::GpsReestablished {
+                velocity: false,
+                ..
+            }
+        )));
+        assert!((f.solution().position_world_m - moved).norm() < 0.5);
+    }
+
+    #[test]
+    fn a_fix_with_absurd_accuracy_is_refused_and_reported_once() {
+        let (mut f, t) = aligned(
+            &UnitQuaternion::identity(),
+            FilterSettings::for_unknown_imu(),
+        );
+        let mut ev = Vec::new();
+        for k in 0..3 {
+            let fix = GpsFix {
+                accuracy_m: -1.0,
+                ..gps_fix(t + k as f64, Some(Vector3::zeros()))
+            };
+            assert_eq!(f.gps(&fix, &mut ev)[0].status, AidStatus::RejectedFix);
+        }
+        assert_eq!(ev.len(), 1, "{ev:?}");
+        assert!(f.solution().position_world_m.norm() == 0.0);
     }
 
     #[test]

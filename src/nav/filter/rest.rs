@@ -7,6 +7,12 @@
 //! Why a hold time: a swing passes through zero rate at each turning point, and a hand that
 //! pauses is not a board on a table. Requiring every sample of `min_still_s` to be quiet
 //! separates the two at the cost of declaring rest that much late.
+//!
+//! Besides the norm, the specific force *vector* must stay where it was when the still run
+//! began: a car pulling away at 1 m/s² changes |f| by only 0.05 m/s² (the acceleration is
+//! horizontal, the norm grows with its square), so the norm test alone declares it at rest
+//! for its first second — and zero-velocity updates then read its growing speed as tilt
+//! (measured in the drive: 1.2° of pitch at every start).
 
 /// Thresholds of the rest detector.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,6 +46,8 @@ impl RestSettings {
 pub struct RestDetector {
     settings: RestSettings,
     still_since_s: Option<f64>,
+    /// The specific force when the still run began (body frame), m/s².
+    reference_force: Option<nalgebra::Vector3<f64>>,
 }
 
 impl RestDetector {
@@ -47,6 +55,7 @@ impl RestDetector {
         Self {
             settings,
             still_since_s: None,
+            reference_force: None,
         }
     }
 
@@ -54,15 +63,23 @@ impl RestDetector {
         &self.settings
     }
 
-    /// One sample: the rate norm (bias removed) and the specific force norm. Returns whether
-    /// the board is at rest now.
-    pub fn update(&mut self, t_s: f64, rate_norm_rad_s: f64, accel_norm_m_s2: f64) -> bool {
+    /// One sample: the rate norm (bias removed) and the specific force (body frame, bias
+    /// removed). Returns whether the board is at rest now.
+    pub fn update(
+        &mut self,
+        t_s: f64,
+        rate_norm_rad_s: f64,
+        force_m_s2: &nalgebra::Vector3<f64>,
+    ) -> bool {
         let s = &self.settings;
+        let reference = *self.reference_force.get_or_insert(*force_m_s2);
         let still = rate_norm_rad_s < s.max_rate_rad_s
-            && (accel_norm_m_s2 - crate::consts::STANDARD_GRAVITY_M_S2).abs()
-                < s.max_accel_deviation_m_s2;
+            && (force_m_s2.norm() - crate::consts::STANDARD_GRAVITY_M_S2).abs()
+                < s.max_accel_deviation_m_s2
+            && (force_m_s2 - reference).norm() < s.max_accel_deviation_m_s2;
         if !still {
             self.still_since_s = None;
+            self.reference_force = Some(*force_m_s2);
             return false;
         }
         let since = *self.still_since_s.get_or_insert(t_s);
@@ -71,6 +88,7 @@ impl RestDetector {
 
     pub fn reset(&mut self) {
         self.still_since_s = None;
+        self.reference_force = None;
     }
 }
 
@@ -78,6 +96,27 @@ impl RestDetector {
 mod tests {
     use super::*;
     use crate::consts::STANDARD_GRAVITY_M_S2 as G;
+    use nalgebra::Vector3;
+
+    fn up(f: f64) -> Vector3<f64> {
+        Vector3::new(0.0, 0.0, f)
+    }
+
+    #[test]
+    fn a_car_pulling_away_gently_is_not_at_rest() {
+        // 1 m/s² forward from rest: |f| grows by 0.05 m/s², below the norm threshold.
+        let mut d = RestDetector::new(RestSettings::from_noise(0.001, 0.01));
+        for k in 0..100 {
+            d.update(k as f64 * 0.01, 0.0, &up(G));
+        }
+        assert!(d.update(1.0, 0.0, &up(G)));
+        let moving = (1..100).map(|k| {
+            let a = (k as f64 * 0.01).min(1.0) * 1.0;
+            d.update(1.0 + k as f64 * 0.01, 0.0, &Vector3::new(0.0, a, G))
+        });
+        // Rest ends once the forward force has grown past the threshold (0.2 m/s²).
+        assert!(moving.skip(25).all(|rest| !rest));
+    }
 
     #[test]
     fn rest_is_declared_after_the_hold_time_and_ends_at_once() {
@@ -86,14 +125,17 @@ mod tests {
         let mut t = 0.0;
         let mut first_rest = None;
         for k in 0..100 {
-            if d.update(t, 0.0, G) && first_rest.is_none() {
+            if d.update(t, 0.0, &up(G)) && first_rest.is_none() {
                 first_rest = Some(k);
             }
             t += dt;
         }
         assert_eq!(first_rest, Some(30));
-        assert!(!d.update(t, 0.5, G), "a turn ends rest at once");
-        assert!(!d.update(t + dt, 0.0, G), "and the hold time starts again");
+        assert!(!d.update(t, 0.5, &up(G)), "a turn ends rest at once");
+        assert!(
+            !d.update(t + dt, 0.0, &up(G)),
+            "and the hold time starts again"
+        );
     }
 
     #[test]
@@ -102,7 +144,7 @@ mod tests {
         let rest = (0..1000).any(|k| {
             let t = k as f64 * 0.005;
             let rate = (2.0 * std::f64::consts::PI * t / 2.0).sin().abs() * 1.0;
-            d.update(t, rate, G)
+            d.update(t, rate, &up(G))
         });
         assert!(!rest);
     }
@@ -110,6 +152,6 @@ mod tests {
     #[test]
     fn an_accelerated_board_without_rotation_is_not_at_rest() {
         let mut d = RestDetector::new(RestSettings::from_noise(0.001, 0.01));
-        assert!((0..200).all(|k| !d.update(k as f64 * 0.01, 0.0, G * 1.05)));
+        assert!((0..200).all(|k| !d.update(k as f64 * 0.01, 0.0, &up(G * 1.05))));
     }
 }

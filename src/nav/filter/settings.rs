@@ -72,6 +72,49 @@ impl Default for GravitySettings {
 }
 
 /// Everything the filter needs to be told.
+/// How GPS fixes aid the filter (the fix's own σ is read by `nav::gps`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GpsSettings {
+    /// The antenna's position in the body frame, m (the board description's
+    /// `gps_antenna_body_m`; zero: the antenna sits on the IMU).
+    pub lever_arm_body_m: nalgebra::Vector3<f64>,
+    /// A fix (position or velocity) refused by the gate for this long, fix after fix, means
+    /// the estimate, not the receiver, is wrong (a long outage, a wrong declared heading): the
+    /// state is then re-established from the fix, s. Ten 1 Hz fixes in a row: the chance of
+    /// ten good fixes all beyond the 99.9 % gate is 10⁻³⁰, while a multipath jump or a
+    /// receiver's glitch lasts a few seconds.
+    pub reacquire_s: f64,
+    /// Heading from the course over ground once the board moves faster than this, m/s,
+    /// while the heading is uncertain (σ above `course_heading_above_sigma_rad`): the course
+    /// σ is then about σ_v / speed = 2° (a board carried or mounted along its long axis).
+    pub course_heading_min_speed_m_s: f64,
+    pub course_heading_above_sigma_rad: f64,
+    /// σ of the heading taken from the course: the course's own plus how far a carried or
+    /// mounted board's long axis may point off the direction of travel.
+    pub course_heading_sigma_rad: f64,
+    /// The non-holonomic constraint of a wheeled vehicle (`--nhc on`): off by default,
+    /// since a hand-held or foot-mounted board moves sideways.
+    pub non_holonomic: bool,
+    /// σ of the sideways and vertical body velocity of a car, m/s, per 50 Hz epoch: sideslip
+    /// in turns and suspension travel reach 0.1–0.3 m/s (Dissanayake et al. 2001, Shin 2001
+    /// use 0.1–0.3); the upper end, since the epochs' errors are correlated.
+    pub non_holonomic_sigma_m_s: f64,
+}
+
+impl Default for GpsSettings {
+    fn default() -> Self {
+        Self {
+            lever_arm_body_m: nalgebra::Vector3::zeros(),
+            reacquire_s: 10.0,
+            course_heading_min_speed_m_s: 3.0,
+            course_heading_above_sigma_rad: 5f64.to_radians(),
+            course_heading_sigma_rad: 3f64.to_radians(),
+            non_holonomic: false,
+            non_holonomic_sigma_m_s: 0.3,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilterSettings {
     pub noise: NoiseSource,
@@ -97,6 +140,8 @@ pub struct FilterSettings {
     pub heading_from_mag: bool,
     /// 1 σ of a declared heading, rad (2°: a board set down by eye along a line).
     pub declared_heading_sigma_rad: f64,
+    /// GPS aiding (position and velocity from fixes).
+    pub gps: GpsSettings,
     /// 1 σ of the gyro and accelerometer bias left at Initialize (after the Null, if any).
     pub initial_gyro_bias_rad_s: f64,
     pub initial_accel_bias_m_s2: f64,
@@ -205,6 +250,7 @@ impl FilterSettings {
             zero_rate_floor_rad_s: 7.3e-5,
             heading_from_mag: true,
             declared_heading_sigma_rad: 2f64.to_radians(),
+            gps: GpsSettings::default(),
             // What a 1 s rest window leaves of the gyro offset (noise and the wander), and an
             // accelerometer zero offset of a few mg that no level Null removed.
             initial_gyro_bias_rad_s: 0.05f64.to_radians(),

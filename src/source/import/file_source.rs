@@ -47,6 +47,8 @@ pub struct ImportSummary {
     /// Samples delivered.
     pub samples: u64,
     pub gps_fixes: u64,
+    /// Fixes whose position was a placeholder (0°, 0°) or impossible: kept as "no fix".
+    pub gps_without_position: u64,
     pub skipped: SkipCounts,
     /// Forward gaps in time (kept, warned about).
     pub jumps: u64,
@@ -79,6 +81,13 @@ impl fmt::Display for ImportSummary {
         }
         if self.gps_fixes > 0 {
             write!(f, "; {} GPS fixes", self.gps_fixes)?;
+            if self.gps_without_position > 0 {
+                write!(
+                    f,
+                    " ({} without a plausible position)",
+                    self.gps_without_position
+                )?;
+            }
         }
         if let Some(r) = self.timeline.mean_rate_hz {
             write!(f, "; mean rate {r:.2} Hz")?;
@@ -256,6 +265,7 @@ impl ImportSource {
                 lines: 0,
                 samples: 0,
                 gps_fixes: 0,
+                gps_without_position: 0,
                 skipped: SkipCounts::default(),
                 jumps: 0,
                 clock_restarts: 0,
@@ -441,10 +451,18 @@ impl ImportSource {
     }
 
     fn gps(&mut self, t_s: f64, p: Geodetic) {
-        let origin = *self.gps_origin.get_or_insert(p);
+        // The one rule of every source (`geodesy::plausible`): a placeholder or impossible
+        // position is a fix without a position, and never the origin.
+        let position_world_m = crate::geodesy::plausible(&p).then(|| {
+            let origin = *self.gps_origin.get_or_insert(p);
+            enu_about(&origin, &p)
+        });
+        if position_world_m.is_none() {
+            self.summary.gps_without_position += 1;
+        }
         self.queue.push_back(SourceItem::Gps(Box::new(GpsFix {
             t_s,
-            position_world_m: Some(enu_about(&origin, &p)),
+            position_world_m,
             accuracy_m: self.spec.map.gps_accuracy_m,
             satellites: 0,
             nmea: Vec::new(),
@@ -588,7 +606,7 @@ impl Source for ImportSource {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::geodesy::EARTH_RADIUS_M;
+    use crate::geodesy::normal_radius_m;
     use crate::sample::SiSample;
     use crate::source::import::presets::preset;
     use crate::source::import::units::STANDARD_GRAVITY_M_S2;
@@ -945,10 +963,10 @@ pub(crate) mod tests {
         assert_eq!(fixes.len(), 3);
         assert_eq!(fixes[0].position_world_m, Some(Vector3::zeros()));
         let p2 = fixes[2].position_world_m.unwrap();
-        let r = EARTH_RADIUS_M;
-        assert!((p2.y - 2e-5f64.to_radians() * r).abs() < 1e-6);
-        assert!((p2.x - 4e-5f64.to_radians() * r * lat0.to_radians().cos()).abs() < 1e-6);
-        assert!((p2.z - 2.0).abs() < 1e-9);
+        // ENU on the WGS-84 ellipsoid, as an independent implementation gives it (pymap3d 3.x,
+        // `geodetic2enu(47.00002, 8.00004, 502, 47, 8, 500)`).
+        let expected = Vector3::new(3.042_477_811, 2.223_592_842, 1.999_998_887);
+        assert!((p2 - expected).norm() < 1e-6, "{p2}");
         assert!((fixes[1].t_s - 0.1).abs() < 1e-9);
         assert_eq!((fixes[1].accuracy_m, fixes[1].satellites), (2.5, 0));
         assert!(fixes[1].nmea.is_empty());
@@ -1002,7 +1020,7 @@ pub(crate) mod tests {
         };
         let e = enu_about(&o, &p);
         assert!(
-            (e.x - 2e-4f64.to_radians() * EARTH_RADIUS_M).abs() < 1e-6,
+            (e.x - 2e-4f64.to_radians() * normal_radius_m(0.0)).abs() < 1e-6,
             "{e}"
         );
     }

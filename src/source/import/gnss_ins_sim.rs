@@ -386,7 +386,8 @@ mod tests {
         assert_eq!(f.len(), 2);
         assert_eq!(f[0], (0.0, Vector3::zeros()));
         assert!((f[1].0 - 0.2).abs() < 1e-12);
-        assert!((f[1].1.y - dlat * 6_371_000.0).abs() < 1e-6 && (f[1].1.z - 1.0).abs() < 1e-9);
+        // pymap3d 3.x: geodetic2enu(degrees(0.8 + 1e-6), degrees(0.1), 101, degrees(0.8), …, 100).
+        assert!((f[1].1 - Vector3::new(0.0, 6.368_419_584, 0.999_996_815)).norm() < 1e-6);
         // In order: the second fix comes right before the sample at 0.2 s.
         let at = items
             .iter()

@@ -25,7 +25,6 @@ use crate::nmea::parse::{Gga, LatLon, NmeaError, NmeaSentence, Rmc, Vtg, parse_s
 use crate::sample::GpsFix;
 use nalgebra::Vector3;
 
-pub use crate::geodesy::EARTH_RADIUS_M;
 /// User equivalent range error of a stand-alone receiver, m: accuracy = HDOP × this (chosen).
 pub const UERE_M: f64 = 2.5;
 /// The longest sentence on the wire: 82 characters of 10 bits (8N1).
@@ -209,7 +208,15 @@ impl NmeaFixBuilder {
                     ..Types::default()
                 },
             ),
-            NmeaSentence::Other { .. } => {
+            NmeaSentence::Other { address } => {
+                // A GST (the receiver's error estimate) belongs to the epoch in progress: the
+                // navigation reads the fix's σ from it.
+                if address.ends_with("GST")
+                    && let Some(epoch) = self.epoch.as_mut()
+                {
+                    epoch.nmea.push(line.to_string());
+                    epoch.last_t_s = t_s;
+                }
                 self.counts.other_sentences += 1;
                 return Ok(fixes);
             }
@@ -325,12 +332,7 @@ impl ColumnFixes {
             return None;
         }
         self.last = Some(p);
-        let valid = p.lat_deg.is_finite()
-            && p.lon_deg.is_finite()
-            && p.alt_m.is_finite()
-            && p.lat_deg.abs() <= 90.0
-            && p.lon_deg.abs() <= 180.0
-            && (p.lat_deg, p.lon_deg) != (0.0, 0.0);
+        let valid = crate::geodesy::plausible(&p);
         Some(GpsFix {
             t_s,
             position_world_m: valid.then(|| place(&mut self.frame, p)),
@@ -363,11 +365,13 @@ mod tests {
 
     /// The simulator's inverse, about an origin.
     fn geodetic(origin: (f64, f64, f64), p: Vector3<f64>) -> (f64, f64, f64) {
-        (
-            origin.0 + (p.y / EARTH_RADIUS_M).to_degrees(),
-            origin.1 + (p.x / (EARTH_RADIUS_M * origin.0.to_radians().cos())).to_degrees(),
-            origin.2 + p.z,
-        )
+        let o = Geodetic {
+            lat_deg: origin.0,
+            lon_deg: origin.1,
+            alt_m: origin.2,
+        };
+        let g = crate::geodesy::geodetic_at(&o, &p);
+        (g.lat_deg, g.lon_deg, g.alt_m)
     }
 
     #[test]
@@ -511,7 +515,8 @@ mod tests {
         let fix = c.push(north, 0.3).unwrap();
         let y = fix.position_world_m.unwrap().y;
         assert!(
-            (y - 0.001f64.to_radians() * EARTH_RADIUS_M).abs() < 1e-6,
+            // pymap3d 3.x: geodetic2enu(47.001, 8, 400, 47, 8, 400).
+            (y - 111.177_832_567).abs() < 1e-6,
             "{y}"
         );
         assert!(fix.accuracy_m.is_infinite() && fix.nmea.is_empty());
@@ -532,7 +537,7 @@ mod tests {
             alt_m: 0.0,
         });
         assert!(
-            (e.x - 0.0002f64.to_radians() * EARTH_RADIUS_M).abs() < 1e-3,
+            (e.x - 0.0002f64.to_radians() * crate::geodesy::normal_radius_m(0.0)).abs() < 1e-3,
             "{e}"
         );
     }

@@ -18,8 +18,12 @@ use rand_distr::{Distribution, StandardNormal};
 pub const ORIGIN_LAT_DEG: f64 = 47.376_3;
 pub const ORIGIN_LON_DEG: f64 = 8.547_7;
 pub const ORIGIN_ALT_M: f64 = 470.0;
-/// Correlation time of the position error, s (chosen; typical of a stand-alone receiver).
-const ERROR_CORRELATION_S: f64 = 30.0;
+/// Correlation time of the position error, s (chosen; typical of a stand-alone receiver's
+/// atmosphere and multipath errors). A scenario may set another (`correlation_s`, 0: white).
+pub const DEFAULT_CORRELATION_S: f64 = 30.0;
+/// Velocity error, 1 σ per horizontal axis, m/s: a receiver's Doppler velocity (u-blox
+/// datasheets: 0.1 m/s), white from fix to fix.
+pub const VELOCITY_NOISE_M_S: f64 = 0.1;
 /// Acquisition starts at this UTC time of day, s (chosen: 12:00).
 const START_UTC_S: f64 = 12.0 * 3600.0;
 
@@ -31,6 +35,10 @@ pub struct GpsSettings {
     pub noise_m: f64,
     /// Time intervals without a fix, s since the start.
     pub outages_s: Vec<(f64, f64)>,
+    /// Correlation time of the position error, s (0: white).
+    pub correlation_s: f64,
+    /// Single-fix jumps: (time, offset), s and m.
+    pub glitches: Vec<(f64, Vector3<f64>)>,
 }
 
 /// Latitude, longitude (degrees) and altitude (m) of a world position.
@@ -82,7 +90,11 @@ impl GpsReceiver {
         let t_s = self.next_time_s();
         self.next_epoch += 1;
         // Gauss–Markov error with a stationary σ of noise_m (horizontal), 1.5 noise_m (vertical).
-        let a = (-1.0 / (self.settings.rate_hz * ERROR_CORRELATION_S)).exp();
+        let a = if self.settings.correlation_s > 0.0 {
+            (-1.0 / (self.settings.rate_hz * self.settings.correlation_s)).exp()
+        } else {
+            0.0
+        };
         let sigma = Vector3::new(1.0, 1.0, 1.5) * self.settings.noise_m;
         let mut n =
             || -> f64 { <StandardNormal as Distribution<f64>>::sample(&StandardNormal, rng) };
@@ -93,7 +105,17 @@ impl GpsReceiver {
             self.error_m * a + drive
         };
         let valid = !self.in_outage(t_s);
-        let measured = true_position_m + self.error_m;
+        let half_epoch_s = 0.5 / self.settings.rate_hz;
+        let glitch: Vector3<f64> = self
+            .settings
+            .glitches
+            .iter()
+            .filter(|(t, _)| (t - t_s).abs() < half_epoch_s)
+            .map(|(_, d)| d)
+            .sum();
+        let measured = true_position_m + self.error_m + glitch;
+        let velocity =
+            true_velocity_m_s.xy() + nalgebra::Vector2::new(n(), n()) * VELOCITY_NOISE_M_S;
         let fields = FixFields {
             utc_s: START_UTC_S + t_s,
             position: valid.then(|| world_to_geodetic(&measured)),
@@ -103,15 +125,20 @@ impl GpsReceiver {
             } else {
                 99.9
             },
-            speed_m_s: true_velocity_m_s.xy().norm(),
-            course_deg: true_velocity_m_s.x.atan2(true_velocity_m_s.y).to_degrees(),
+            speed_m_s: velocity.norm(),
+            course_deg: velocity.x.atan2(velocity.y).to_degrees(),
         };
+        let mut nmea = vec![nmea::gga(&fields), nmea::rmc(&fields)];
+        // The receiver's own error estimate, as a u-blox sends it when GST is enabled.
+        if valid {
+            nmea.push(nmea::gst(&fields, &sigma));
+        }
         GpsFix {
             t_s,
             position_world_m: valid.then_some(measured),
             accuracy_m: self.settings.noise_m,
             satellites: fields.satellites,
-            nmea: vec![nmea::gga(&fields), nmea::rmc(&fields)],
+            nmea,
         }
     }
 }
@@ -127,12 +154,16 @@ mod tests {
             rate_hz: 4.0,
             noise_m: 2.5,
             outages_s: vec![(100.0, 110.0)],
+            correlation_s: DEFAULT_CORRELATION_S,
+            glitches: vec![(200.0, Vector3::new(100.0, 0.0, 0.0))],
         });
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
         let (mut sum2, mut n, mut lost) = (0.0, 0, 0);
         for _ in 0..(4 * 3600) {
             let fix = rx.epoch(&Vector3::zeros(), &Vector3::zeros(), &mut rng);
             match fix.position_world_m {
+                // The glitch: one fix 100 m east of the wandering error.
+                Some(p) if fix.t_s == 200.0 => assert!(p.x > 90.0, "{p}"),
                 Some(p) => {
                     sum2 += p.x * p.x + p.y * p.y;
                     n += 1;
@@ -152,11 +183,35 @@ mod tests {
     #[test]
     fn the_origin_and_a_kilometre_north() {
         let (lat, lon, alt) = world_to_geodetic(&Vector3::zeros());
-        assert_eq!(
-            (lat, lon, alt),
-            (ORIGIN_LAT_DEG, ORIGIN_LON_DEG, ORIGIN_ALT_M)
-        );
+        assert!((lat - ORIGIN_LAT_DEG).abs() < 1e-12 && (lon - ORIGIN_LON_DEG).abs() < 1e-12);
+        assert!((alt - ORIGIN_ALT_M).abs() < 1e-6);
         let (lat, _, _) = world_to_geodetic(&Vector3::new(0.0, 1000.0, 0.0));
-        assert!(((lat - ORIGIN_LAT_DEG) * 111_195.0 - 1000.0).abs() < 1.0);
+        // The WGS-84 meridian at 47.4°: 111.18 km per degree.
+        assert!(((lat - ORIGIN_LAT_DEG) * 111_180.0 - 1000.0).abs() < 1.0);
+    }
+
+    #[test]
+    fn white_errors_are_independent_from_fix_to_fix() {
+        let mut rx = GpsReceiver::new(GpsSettings {
+            rate_hz: 1.0,
+            noise_m: 3.0,
+            outages_s: vec![],
+            correlation_s: 0.0,
+            glitches: vec![],
+        });
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+        let xs: Vec<f64> = (0..4000)
+            .map(|_| {
+                rx.epoch(&Vector3::zeros(), &Vector3::zeros(), &mut rng)
+                    .position_world_m
+                    .unwrap()
+                    .x
+            })
+            .collect();
+        let var = xs.iter().map(|x| x * x).sum::<f64>() / xs.len() as f64;
+        let lag1 = xs.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / (xs.len() - 1) as f64;
+        assert!((var.sqrt() / 3.0 - 1.0).abs() < 0.05, "{}", var.sqrt());
+        // 4000 samples: the lag-1 correlation of independent errors is within ±0.05 (3σ).
+        assert!((lag1 / var).abs() < 0.05, "{}", lag1 / var);
     }
 }

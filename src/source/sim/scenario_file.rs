@@ -82,6 +82,16 @@ struct FileGps {
     /// [[from_s, to_s], …] without a fix.
     #[serde(default)]
     outages_s: Vec<[f64; 2]>,
+    /// Correlation time of the position error, s (0: white, independent per fix).
+    #[serde(default = "default_gps_correlation_s")]
+    correlation_s: f64,
+    /// [[t_s, east_m, north_m], …]: the fix at t_s jumps by that much (a multipath glitch).
+    #[serde(default)]
+    glitches: Vec<[f64; 3]>,
+}
+
+fn default_gps_correlation_s() -> f64 {
+    super::gps::DEFAULT_CORRELATION_S
 }
 
 fn default_gps_noise_m() -> f64 {
@@ -408,10 +418,32 @@ pub fn parse(text: &str, file: &str) -> Result<Scenario> {
                 at.key("outages_s")
             );
         }
+        if !(g.correlation_s >= 0.0 && g.correlation_s <= 3600.0) {
+            bail!(
+                "{}: correlation_s must be in [0, 3600] s",
+                at.key("correlation_s")
+            );
+        }
+        if let Some(bad) = g
+            .glitches
+            .iter()
+            .find(|v| !(v[0] >= 0.0 && v.iter().all(|x| x.is_finite())))
+        {
+            bail!(
+                "{}: glitch {bad:?} must be [t_s, east_m, north_m] with t_s ≥ 0",
+                at.key("glitches")
+            );
+        }
         scenario.gps = Some(GpsSettings {
             rate_hz: g.rate_hz,
             noise_m: g.noise_m,
             outages_s: g.outages_s.iter().map(|&[a, b]| (a, b)).collect(),
+            correlation_s: g.correlation_s,
+            glitches: g
+                .glitches
+                .iter()
+                .map(|&[t, e, n]| (t, nalgebra::Vector3::new(e, n, 0.0)))
+                .collect(),
         });
     }
     Ok(scenario)
