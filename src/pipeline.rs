@@ -245,14 +245,10 @@ impl NavLoop {
             SourceItem::Command { t_s, command } => self.command(t_s, command),
             // The filter uses the fix (its records show in the next state); the fix itself and
             // what the filter said of it go to the recording, in order.
-            SourceItem::Gps(_) => {
+            SourceItem::Gps(fix) => {
                 self.flush()?;
-                self.nav.feed(&item, &mut self.events);
-                let SourceItem::Gps(fix) = item else {
-                    unreachable!("matched above")
-                };
-                let t_s = fix.t_s;
-                self.send_events(t_s)?;
+                self.nav.gps(&fix, &mut self.events);
+                self.send_events(fix.t_s)?;
                 self.send(NavMsg::Gps(fix))
             }
             SourceItem::Note { t_s, level, text } => {

@@ -13,17 +13,14 @@
 //! average white errors below their σ, but not the slow errors of a real receiver (30 s
 //! correlation in the `drive` scenario file), which it follows.
 
-use super::RATE_HZ;
 use crate::board::BoardDescription;
 use crate::nav::filter::FilterSettings;
 use crate::nav::filter::eskf::{POS, VEL};
-use crate::nav::{Fed, ModeId, NavSettings, Navigator};
+use crate::nav::{Fed, ModeId};
 use crate::sample::{Command, SourceItem};
 use crate::source::Source;
-use crate::source::sim::errors::ErrorSwitches;
 use crate::source::sim::gps::GpsSettings;
 use crate::source::sim::scenario::Scenario;
-use crate::source::sim::{DEFAULT_POWERED_BEFORE_S, SimBoard, SimConfig};
 use anyhow::{Result, anyhow};
 use nalgebra::{Matrix3, Vector3};
 use std::sync::Arc;
@@ -69,27 +66,9 @@ pub fn run(
         correlation_s: 0.0,
         glitches: vec![],
     });
-    let duration_s = scenario.duration_s();
     let mut filter = FilterSettings::from_board(board);
     filter.gps.non_holonomic = nhc;
-    let settings = NavSettings {
-        filter: Some(filter),
-        cockpit: ModeId::Filter,
-        ..NavSettings::default()
-    };
-    let mut nav = Navigator::new(board.spec.clone(), settings);
-    let mut source = SimBoard::new(
-        (**board).clone(),
-        SimConfig {
-            scenario,
-            rate_hz: RATE_HZ,
-            duration_s,
-            seed,
-            powered_before_s: DEFAULT_POWERED_BEFORE_S,
-            errors: ErrorSwitches::default(),
-            feedback: true,
-        },
-    );
+    let (mut nav, mut source) = super::simulated(board, scenario, seed, filter);
     let mut out = DriveResult {
         position_rms_m: [f64::NAN; 2],
         tilt_rms_deg: [f64::NAN; 2],

@@ -57,17 +57,22 @@ pub struct RunResult {
 /// heading errors.
 type InitState = (f64, Option<(Vector3<f64>, [f64; 2])>);
 
-/// One scenario over one seed, both modes.
-pub fn run(board: &Arc<BoardDescription>, scenario: &str, seed: u64) -> Result<RunResult> {
-    let scenario = Scenario::builtin(scenario).ok_or_else(|| anyhow!("no scenario {scenario}"))?;
-    let duration_s = scenario.duration_s();
+/// The navigator (levelling and filter, with `filter`'s settings) and the simulated board of
+/// one run: the scenario at [`RATE_HZ`] over its whole length, with every sensor error.
+pub fn simulated(
+    board: &Arc<BoardDescription>,
+    scenario: Scenario,
+    seed: u64,
+    filter: FilterSettings,
+) -> (Navigator, SimBoard) {
     let settings = NavSettings {
-        filter: Some(FilterSettings::from_board(board)),
+        filter: Some(filter),
         cockpit: ModeId::Filter,
         ..NavSettings::default()
     };
-    let mut nav = Navigator::new(board.spec.clone(), settings);
-    let mut source = SimBoard::new(
+    let nav = Navigator::new(board.spec.clone(), settings);
+    let duration_s = scenario.duration_s();
+    let source = SimBoard::new(
         (**board).clone(),
         SimConfig {
             scenario,
@@ -79,6 +84,13 @@ pub fn run(board: &Arc<BoardDescription>, scenario: &str, seed: u64) -> Result<R
             feedback: true,
         },
     );
+    (nav, source)
+}
+
+/// One scenario over one seed, both modes.
+pub fn run(board: &Arc<BoardDescription>, scenario: &str, seed: u64) -> Result<RunResult> {
+    let scenario = Scenario::builtin(scenario).ok_or_else(|| anyhow!("no scenario {scenario}"))?;
+    let (mut nav, mut source) = simulated(board, scenario, seed, FilterSettings::from_board(board));
     let mut events = Vec::new();
     // NaN until read: a scenario too short for a read-out (or without the true biases) shows
     // as missing, never as a zero that would "meet" a target.
@@ -278,7 +290,7 @@ pub fn report(
 fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
     let n = seeds.len();
     outln!(
-        "\ncar drive (drive), {} Hz GPS with {} m white noise, from {} s after Initialize   filter              levelling    target",
+        "\ncar drive (drive), {} Hz GPS with {} m white noise, from {} s after Initialize   filter              levelling              target",
         drive::GPS_RATE_HZ,
         drive::GPS_NOISE_M,
         drive::SETTLE_S
@@ -289,17 +301,8 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
                 unit: &str,
                 target: f64|
      -> std::io::Result<()> {
-        let v: [Vec<f64>; 2] = [
-            runs.iter().map(|r| f(r)[0]).collect(),
-            runs.iter().map(|r| f(r)[1]).collect(),
-        ];
-        outln!(
-            "  {name:<40} {:>7.3} [{:>7.3}] {unit:<3} {:>10.3} {unit:<3} ≤ {target} {unit}: {}",
-            median(v[1].clone()),
-            max(&v[1]),
-            median(v[0].clone()),
-            verdict(median(v[1].clone()) <= target)
-        )
+        let v = [0, 1].map(|k| runs.iter().map(|r| f(r)[k]).collect::<Vec<_>>());
+        target_line(name, &v, unit, "", target)
     };
     line("horizontal position RMS", &|r| r.position_rms_m, "m", 1.5)?;
     line("tilt RMS", &|r| r.tilt_rms_deg, "°", 0.3)?;
@@ -333,32 +336,51 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
     outln!(
         "\nposition and velocity NEES in the drive, mean over the seeds (95 % bounds: {lo:.2}–{hi:.2})"
     )?;
-    for (name, pick) in [
-        (
-            "position",
-            &(|r: &drive::DriveResult, k: usize| r.nees_position[k])
-                as &dyn Fn(&drive::DriveResult, usize) -> f64,
-        ),
-        ("velocity", &|r: &drive::DriveResult, k: usize| {
-            r.nees_velocity[k]
-        }),
-    ] {
+    type Pick = fn(&drive::DriveResult) -> &[f64; 5];
+    let picks: [(&str, Pick); 2] = [
+        ("position", |r| &r.nees_position),
+        ("velocity", |r| &r.nees_velocity),
+    ];
+    for (name, pick) in picks {
         let cells: Vec<String> = (0..drive::NEES_AT_S.len())
             .map(|k| {
-                let m = runs.iter().map(|r| pick(r, k)).sum::<f64>() / n as f64;
-                let mark = if (lo..=hi).contains(&m) {
-                    ""
-                } else if m > hi {
-                    " (over-confident)"
-                } else {
-                    " (cautious)"
-                };
-                format!("{:.0} s {m:.2}{mark}", drive::NEES_AT_S[k])
+                let m = runs.iter().map(|r| pick(r)[k]).sum::<f64>() / n as f64;
+                nees_cell(drive::NEES_AT_S[k], m, (lo, hi))
             })
             .collect();
         outln!("  {name:<10} {}", cells.join(", "))?;
     }
     Ok(())
+}
+
+/// One read-out line: the filter's median [worst] over the seeds, the levelling's median, the
+/// seed's figure, and the verdict on the filter's median against `target`.
+fn target_line(
+    name: &str,
+    v: &[Vec<f64>; 2],
+    unit: &str,
+    seed: &str,
+    target: f64,
+) -> std::io::Result<()> {
+    outln!(
+        "  {name:<40} {:>7.3} [{:>7.3}] {unit:<3} {:>8.3} {unit:<3} {seed:<9} ≤ {target} {unit}: {}",
+        median(v[1].clone()),
+        max(&v[1]),
+        median(v[0].clone()),
+        verdict(median(v[1].clone()) <= target)
+    )
+}
+
+/// "T s MEAN", marked where the mean NEES leaves its 95 % bounds.
+fn nees_cell(t_s: f64, mean: f64, (lo, hi): (f64, f64)) -> String {
+    let mark = if (lo..=hi).contains(&mean) {
+        ""
+    } else if mean > hi {
+        " (over-confident)"
+    } else {
+        " (cautious)"
+    };
+    format!("{t_s:.0} s {mean:.2}{mark}")
 }
 
 /// The part without GPS: at rest, dynamic, attitude consistency.
@@ -377,20 +399,7 @@ fn attitude_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         "at rest, 60 s after Initialize (still)        filter              levelling    seed      target"
     )?;
     // The verdict is on the median, as the seed's tables give medians; the worst seed is shown.
-    let line = |name: &str,
-                v: &[Vec<f64>; 2],
-                unit: &str,
-                seed: &str,
-                target: f64|
-     -> std::io::Result<()> {
-        outln!(
-            "  {name:<40} {:>7.3} [{:>7.3}] {unit:<3} {:>8.3} {unit:<3} {seed:<9} ≤ {target} {unit}: {}",
-            median(v[1].clone()),
-            max(&v[1]),
-            median(v[0].clone()),
-            verdict(median(v[1].clone()) <= target)
-        )
-    };
+    let line = target_line;
     line("position", &pos, "m", "40 m", 0.05)?;
     line("tilt", &tilt, "°", "1.0–1.9°", 0.1)?;
     let floor = col(&|r| r.tilt_floor_deg);
@@ -435,14 +444,7 @@ fn attitude_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
                 .map(|k| {
                     let pick = |r: &RunResult| if dim == 3 { r.nees[k] } else { r.nees_tilt[k] };
                     let m = runs.iter().map(pick).sum::<f64>() / runs.len() as f64;
-                    let mark = if (lo..=hi).contains(&m) {
-                        ""
-                    } else if m > hi {
-                        " (over-confident)"
-                    } else {
-                        " (cautious)"
-                    };
-                    format!("{:.0} s {m:.2}{mark}", NEES_AT_S[k])
+                    nees_cell(NEES_AT_S[k], m, (lo, hi))
                 })
                 .collect();
             outln!("  {name:<10} {}", means.join(", "))?;

@@ -256,13 +256,18 @@ impl Navigator {
             }
             SourceItem::Sample { reading, .. } => Fed::State(self.process(reading, events)),
             SourceItem::Gps(fix) => {
-                if let Some(f) = self.filter.as_mut() {
-                    f.gps(fix, &mut self.filter_events);
-                    events.extend(self.filter_events.drain(..).map(NavEvent::Filter));
-                }
+                self.gps(fix, events);
                 Fed::Passed
             }
             SourceItem::Note { .. } => Fed::Passed,
+        }
+    }
+
+    /// A GPS epoch: the filter uses it (the levelling has no use for one).
+    pub fn gps(&mut self, fix: &crate::sample::GpsFix, events: &mut Vec<NavEvent>) {
+        if let Some(f) = self.filter.as_mut() {
+            f.gps(fix, &mut self.filter_events);
+            events.extend(self.filter_events.drain(..).map(NavEvent::Filter));
         }
     }
 

@@ -131,17 +131,21 @@ fn describe_filter_event(e: &crate::nav::filter::FilterEvent) -> (EventLevel, St
             EventLevel::Info,
             format!("filter: position set from the first GPS fix (σ {sigma_m:.1} m)"),
         ),
-        FilterEvent::GpsReestablished { velocity, offset } => (
+        FilterEvent::GpsReestablished {
+            velocity,
+            offset,
+            after_s,
+        } => (
             EventLevel::Warn,
             if *velocity {
                 format!(
-                    "filter: GPS velocity refused by the gate for 10 s; velocity re-established from the \
-                     fix ({offset:.2} m/s away)"
+                    "filter: GPS velocity refused by the gate for {after_s:.0} s; velocity re-established \
+                     from the fix ({offset:.2} m/s away)"
                 )
             } else {
                 format!(
-                    "filter: GPS positions refused by the gate for 10 s; position re-established from \
-                     the fix ({offset:.1} m away)"
+                    "filter: GPS positions refused by the gate for {after_s:.0} s; position re-established \
+                     from the fix ({offset:.1} m away)"
                 )
             },
         ),

@@ -75,7 +75,11 @@ pub enum FilterEvent {
     GpsPositionSet { sigma_m: f64 },
     /// GPS fixes were refused by the gate for `GpsSettings::reacquire_s`: the position (or
     /// velocity) was re-established from the fix, which lay `offset` away (m or m/s).
-    GpsReestablished { velocity: bool, offset: f64 },
+    GpsReestablished {
+        velocity: bool,
+        offset: f64,
+        after_s: f64,
+    },
     /// The heading was taken from the GPS course over ground, moving it by `correction_deg`.
     HeadingFromCourse { correction_deg: f64 },
     /// The receiver lost its fix (an outage) at `t_s`.
@@ -209,8 +213,7 @@ struct GpsState {
     rejected_since_s: [Option<f64>; 2],
     /// Time of the last usable fix, s.
     last_fix_t_s: Option<f64>,
-    /// Whether the last epoch had a fix (None before the first).
-    had_fix: Option<bool>,
+    /// When the fix was lost, while it is (a usable fix had come before).
     lost_at_s: Option<f64>,
     refusal_reported: [bool; 4],
     /// The last fix's horizontal velocity and its time, s.
@@ -757,11 +760,10 @@ impl Filter {
             Ok(m) => m,
             Err(refusal) => {
                 if refusal == GpsRefusal::NoFix {
-                    if self.gps.had_fix == Some(true) {
+                    if self.gps.last_fix_t_s.is_some() && self.gps.lost_at_s.is_none() {
                         events.push(FilterEvent::GpsLost { t_s: fix.t_s });
                         self.gps.lost_at_s = Some(fix.t_s);
                     }
-                    self.gps.had_fix = Some(false);
                 } else {
                     pos.status = AidStatus::RejectedFix;
                     vel.status = AidStatus::RejectedFix;
@@ -774,14 +776,11 @@ impl Filter {
                 return [pos, vel];
             }
         };
-        if self.gps.had_fix == Some(false)
-            && let Some(lost) = self.gps.lost_at_s.take()
-        {
+        if let Some(lost) = self.gps.lost_at_s.take() {
             events.push(FilterEvent::GpsRegained {
                 gap_s: m.t_s - lost,
             });
         }
-        self.gps.had_fix = Some(true);
         self.gps.last_fix_t_s = Some(m.t_s);
         let t_now = self.previous.map_or(m.t_s, |p| p.2);
         let ahead_s = m.t_s - t_now;
@@ -793,45 +792,41 @@ impl Filter {
         pos.observation = m.position_world_m.into();
         let predicted = self.translation.position_world_m + v * ahead_s + lever_world;
         let var = m.sigma_m.map(|s| s * s);
-        if !self.gps.position_set {
-            // Where the board is in the GPS's world is not known before the first fix.
-            let y = m.position_world_m - predicted;
-            pos.innovation = y.into();
-            pos.variance = var.into();
-            self.reset_block(
-                POS,
-                &(self.translation.position_world_m + y),
-                &var,
-                [true; 3],
-            );
-            pos.status = AidStatus::Reset;
-            self.gps.position_set = true;
-            events.push(FilterEvent::GpsPositionSet {
-                sigma_m: m.sigma_m.x.max(m.sigma_m.y),
-            });
-        } else {
+        let y = m.position_world_m - predicted;
+        let reset = if self.gps.position_set {
             let mut h = SMatrix::<f64, 3, N>::zeros();
             h.fixed_view_mut::<3, 3>(0, POS)
                 .copy_from(&Matrix3::identity());
             // The antenna at C·l: a rotation δθ moves it by δθ × (C l) = −[C l]× δθ.
             h.fixed_view_mut::<3, 3>(0, ATT)
                 .copy_from(&(-skew(&lever_world)));
-            let h = h + self.velocity_shift(ahead_s);
-            let y = m.position_world_m - predicted;
+            // Moving the state to the fix's time: δp(t + Δt) = δp + Δt·δv.
+            h.fixed_view_mut::<3, 3>(0, VEL)
+                .copy_from(&(Matrix3::identity() * ahead_s));
             self.try_update(&mut pos, &h, &Matrix3::from_diagonal(&var), &y);
-            if self.persistently_rejected(0, &pos) {
-                self.reset_block(
-                    POS,
-                    &(self.translation.position_world_m + y),
-                    &var,
-                    [true; 3],
-                );
-                pos.status = AidStatus::Reset;
+            let lasting = self.persistently_rejected(0, &pos);
+            if lasting {
                 events.push(FilterEvent::GpsReestablished {
                     velocity: false,
                     offset: y.norm(),
+                    after_s: self.settings.gps.reacquire_s,
                 });
             }
+            lasting
+        } else {
+            // Where the board is in the GPS's world is not known before the first fix.
+            pos.innovation = y.into();
+            pos.variance = var.into();
+            self.gps.position_set = true;
+            events.push(FilterEvent::GpsPositionSet {
+                sigma_m: m.sigma_m.x.max(m.sigma_m.y),
+            });
+            true
+        };
+        if reset {
+            let at = self.translation.position_world_m + y;
+            self.reset_block(POS, &at, &var, [true; 3]);
+            pos.status = AidStatus::Reset;
         }
 
         // Horizontal velocity.
@@ -852,7 +847,6 @@ impl Filter {
             h[(1, VEL + 1)] = 1.0;
             let r = nalgebra::Matrix2::identity() * var_v;
             self.try_update(&mut vel, &h, &r, &y);
-            vel.innovation[2] = f64::NAN;
             if self.persistently_rejected(1, &vel) {
                 // Re-establish the horizontal velocity; the heading with it where the board
                 // moves fast enough for the course to say where it points (a heading far off
@@ -860,17 +854,18 @@ impl Filter {
                 if fast {
                     self.heading_from_course(&vh, events);
                 }
-                let v = self.translation.velocity_world_m_s;
+                // East and north only: the vertical velocity stays as it is.
                 self.reset_block(
                     VEL,
-                    &Vector3::new(vh.x, vh.y, v.z),
-                    &Vector3::new(var_v, var_v, self.p[(VEL + 2, VEL + 2)]),
+                    &Vector3::new(vh.x, vh.y, 0.0),
+                    &Vector3::new(var_v, var_v, 0.0),
                     [true, true, false],
                 );
                 vel.status = AidStatus::Reset;
                 events.push(FilterEvent::GpsReestablished {
                     velocity: true,
                     offset: y.norm(),
+                    after_s: self.settings.gps.reacquire_s,
                 });
             }
         }
@@ -890,15 +885,6 @@ impl Filter {
     /// evidence.
     fn moving_by_aided_velocity(&self) -> bool {
         self.gps.position_set && self.translation.velocity_world_m_s.xy().norm() > AIDED_MOVING_M_S
-    }
-
-    /// The part of the position measurement's H that comes from moving the state to the fix's
-    /// time: δp(t + Δt) = δp + Δt·δv.
-    fn velocity_shift(&self, ahead_s: f64) -> SMatrix<f64, 3, N> {
-        let mut h = SMatrix::<f64, 3, N>::zeros();
-        h.fixed_view_mut::<3, 3>(0, VEL)
-            .copy_from(&(Matrix3::identity() * ahead_s));
-        h
     }
 
     fn keep_gps_records(&mut self, pos: AidRecord, vel: AidRecord) {
@@ -1011,7 +997,6 @@ impl Filter {
         let r = nalgebra::Matrix2::identity() * self.settings.gps.non_holonomic_sigma_m_s.powi(2);
         let y = nalgebra::Vector2::new(-v_body.x, -v_body.z);
         self.try_update(&mut rec, &h, &r, &y);
-        rec.innovation[2] = f64::NAN;
         rec
     }
 
@@ -1031,18 +1016,13 @@ impl Filter {
         if vel_sigma > self.settings.velocity_lost_sigma_m_s {
             let y = -self.translation.velocity_world_m_s;
             rec.innovation = y.into();
-            self.translation.velocity_world_m_s = Vector3::zeros();
             let var = self.settings.zero_velocity_sigma_m_s.powi(2);
-            for start in [VEL, POS] {
-                for k in start..start + 3 {
-                    let keep = self.p[(k, k)];
-                    for j in 0..N {
-                        self.p[(k, j)] = 0.0;
-                        self.p[(j, k)] = 0.0;
-                    }
-                    self.p[(k, k)] = if start == VEL { var } else { keep };
-                }
-            }
+            self.reset_block(VEL, &Vector3::zeros(), &Vector3::repeat(var), [true; 3]);
+            // The position keeps its value and variance; its correlations rested on the
+            // velocity and go with it.
+            let position = self.translation.position_world_m;
+            let position_var = Vector3::from_fn(|k, _| self.p[(POS + k, POS + k)]);
+            self.reset_block(POS, &position, &position_var, [true; 3]);
             rec.variance = [var; 3];
             rec.status = AidStatus::Reset;
             return rec;
