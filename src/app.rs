@@ -4,7 +4,7 @@
 //! [`run_session`]; only the source differs.
 
 use crate::board::BoardDescription;
-use crate::board::description::SEED_BOARD_TOML;
+use crate::board::description::{BUILTIN_BOARDS, SEED_BOARD_TOML};
 use crate::cli::{NavArgs, OnOff, OutputArgs, RunArgs, SimArgs};
 use crate::export::NavExport;
 use crate::nav::filter::eskf::ProcessNoise;
@@ -44,21 +44,47 @@ pub struct Board {
     pub toml: String,
 }
 
-/// The board these arguments describe: `--board FILE`, else the seed's.
-pub fn board(path: Option<&Path>) -> Result<Board> {
-    match path {
-        Some(path) => {
-            // Read once: the text is both parsed and hashed.
-            let toml = std::fs::read_to_string(path)
-                .map_err(|e| anyhow::anyhow!("cannot read board file {}: {e}", path.display()))?;
-            let description = BoardDescription::parse(&toml, &path.display().to_string())?;
-            Ok(Board { description, toml })
-        }
-        None => Ok(Board {
+/// The board a `--board` argument names: a board file, or a built-in name (`seed`,
+/// `icm42688`) where no file of that name exists; without one, the seed's.
+pub fn board(arg: Option<&Path>) -> Result<Board> {
+    let Some(path) = arg else {
+        return Ok(Board {
             description: BoardDescription::seed(),
             toml: SEED_BOARD_TOML.to_string(),
-        }),
+        });
+    };
+    if !path.exists()
+        && let Some(name) = path.to_str()
+    {
+        if let Some((description, text)) = BoardDescription::builtin(name) {
+            return Ok(Board {
+                description,
+                toml: text.to_string(),
+            });
+        }
+        if !name.ends_with(".toml") && !name.contains(std::path::MAIN_SEPARATOR) {
+            let names: Vec<&str> = BUILTIN_BOARDS.iter().map(|b| b.0).collect();
+            anyhow::bail!(
+                "unknown board '{name}' (built-in: {}; or a board file ending in .toml)",
+                names.join(", ")
+            );
+        }
     }
+    // Read once: the text is both parsed and hashed.
+    let toml = std::fs::read_to_string(path)
+        .map_err(|e| anyhow::anyhow!("cannot read board file {}: {e}", path.display()))?;
+    let description = BoardDescription::parse(&toml, &path.display().to_string())?;
+    Ok(Board { description, toml })
+}
+
+/// The board a simulated run uses: `--board`, else the one its scenario names (the `foot`
+/// walk's consumer IMU), else the seed's.
+pub fn sim_board(args: &SimArgs) -> Result<Board> {
+    if args.board.is_some() {
+        return board(args.board.as_deref());
+    }
+    let scenario = Scenario::resolve(&args.scenario)?;
+    board(scenario.board.as_deref().map(Path::new))
 }
 
 /// The simulated board for these arguments.
@@ -100,7 +126,7 @@ pub fn run(
 
 /// The session of the main job: the simulated board of these arguments.
 pub fn sim_session(args: &RunArgs) -> Result<Session> {
-    let board = board(args.sim.board.as_deref())?;
+    let board = sim_board(&args.sim)?;
     let source = sim_source(
         &args.sim,
         args.nav.feedback == OnOff::On,
@@ -135,6 +161,9 @@ pub fn nav_settings(nav: &NavArgs, board: &BoardDescription, seed_board: bool) -
             });
         }
         f.gps.non_holonomic = nav.nhc == OnOff::On;
+        if nav.stance == OnOff::On {
+            f.stance = Some(crate::nav::filter::stance::StanceSettings::default());
+        }
         f
     });
     NavSettings {

@@ -75,6 +75,8 @@ pub enum AccuracyPart {
     Attitude,
     /// The car drive with 1 Hz GPS: RMS, outages, position and velocity NEES.
     Gps,
+    /// The foot-mounted walk on its consumer IMU: loop error with zero velocity at every step.
+    Walk,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -127,8 +129,9 @@ pub struct SimArgs {
     /// Length of the run in seconds (default: the scenario's length; after its end the board rests).
     #[arg(long, value_parser = parse_duration_s, allow_negative_numbers = true)]
     pub duration: Option<f64>,
-    /// Board description file (default: the seed's board, assets/board.toml).
-    #[arg(long, value_name = "FILE.toml")]
+    /// Board description: a built-in name (seed, icm42688) or a file (default: the board the
+    /// scenario names, else the seed's, assets/board.toml).
+    #[arg(long, value_name = "NAME|FILE.toml")]
     pub board: Option<PathBuf>,
     /// Random seed of the simulated board (sensor errors and noise): same seed, same recording.
     #[arg(long, default_value_t = DEFAULT_SEED, allow_negative_numbers = true, value_parser = parse_seed)]
@@ -185,6 +188,10 @@ pub struct NavArgs {
     /// the body frame): for a board mounted in a car with its long axis forward.
     #[arg(long, value_enum, default_value_t = OnOff::Off)]
     pub nhc: OnOff,
+    /// A zero-velocity update at every footfall (the SHOE stance detector): for a board
+    /// strapped to a foot, e.g. `--scenario foot`.
+    #[arg(long, value_enum, default_value_t = OnOff::Off)]
+    pub stance: OnOff,
 }
 
 /// White-noise densities given on the command line.
@@ -511,6 +518,7 @@ impl RunArgs {
                 cockpit: CockpitMode::Filter,
                 imu_noise: None,
                 nhc: OnOff::Off,
+                stance: OnOff::Off,
             },
             out: OutputArgs::to_file(save),
         }

@@ -163,7 +163,14 @@ fn open_serial(args: &SerialPortArgs) -> Result<SerialImuSource> {
 /// they did when it was recorded.
 pub fn replay(args: &ReplayArgs, out: &OutputArgs) -> Result<Session> {
     let source = ReplaySource::open(&args.file)?;
-    let board = app::board(args.board.as_deref())?;
+    // Without --board, a recording made with a built-in board is read with that board.
+    let builtin = source.header().board.as_ref().and_then(|recorded| {
+        crate::board::description::BUILTIN_BOARDS
+            .iter()
+            .find(|(_, _, text)| BoardRef::from_toml("", text).toml_hash == recorded.toml_hash)
+            .map(|(name, _, _)| std::path::PathBuf::from(name))
+    });
+    let board = app::board(args.board.as_deref().or(builtin.as_deref()))?;
     if let Some(recorded) = &source.header().board {
         let ours = BoardRef::from_toml(&board.description.name, &board.toml);
         if ours.toml_hash != recorded.toml_hash {
@@ -216,7 +223,7 @@ pub fn record(args: &RecordArgs, shutdown: &Shutdown) -> Result<()> {
         inputs.push(("the serial port", std::path::Path::new(port)));
     }
     crate::cli::check_not_an_input("the recording", &args.out, &inputs)?;
-    let board = app::board(args.sim.board.as_deref())?;
+    let board = app::sim_board(&args.sim)?;
     let mut source: Box<dyn Source> = match &args.serial {
         // The start a live `serial` run makes (Null, Initialize, Feedback on) is recorded with
         // the data, so a replay navigates as that run would have.

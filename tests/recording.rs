@@ -1383,17 +1383,20 @@ fn the_main_job_runs_the_filter_beside_the_levelling_and_logs_its_diagnostics() 
         filt < lev / 3.0,
         "position error at the end: filter {filt:.1} m, levelling {lev:.1} m"
     );
-    // The lanes: at rest at the end (lane 2 reads 2.8), zero velocity accepted (lane 6: 6.8),
-    // no GPS in the demo (lane 3, the fix, a gap).
+    // The lanes: at rest at the end (lane 2 reads 2.8), zero velocity accepted (lane 7: 7.8),
+    // no GPS in the demo (lane 3, the fix, a gap), no stance detector (lane 4, a gap).
     let lanes = rec
         .entity(paths::NAV_FILTER_LANES)
         .scalars
         .last()
         .unwrap()
         .clone();
-    assert_eq!(lanes.len(), 11);
+    assert_eq!(lanes.len(), 12);
     assert!(
-        (lanes[2] - 2.8).abs() < 1e-9 && (lanes[6] - 6.8).abs() < 1e-9 && lanes[3].is_nan(),
+        (lanes[2] - 2.8).abs() < 1e-9
+            && (lanes[7] - 7.8).abs() < 1e-9
+            && lanes[3].is_nan()
+            && lanes[4].is_nan(),
         "{lanes:?}"
     );
     // The true biases beside the estimates, and the filter's start in the event log.

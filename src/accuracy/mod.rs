@@ -14,6 +14,7 @@
 //!   Kirubarajan, *Estimation with Applications to Tracking and Navigation*, §5.4.2).
 
 pub mod drive;
+pub mod walk;
 
 use crate::board::BoardDescription;
 use crate::nav::filter::FilterSettings;
@@ -277,12 +278,86 @@ pub fn report(
         board.name
     )?;
     outln!("beside the seed's levelling on the same runs and the figures the seed measured\n")?;
-    if part != AccuracyPart::Gps {
+    if matches!(part, AccuracyPart::All | AccuracyPart::Attitude) {
         attitude_report(&board, &seeds)?;
     }
-    if part != AccuracyPart::Attitude {
+    if matches!(part, AccuracyPart::All | AccuracyPart::Gps) {
         gps_report(&board, &seeds)?;
     }
+    if matches!(part, AccuracyPart::All | AccuracyPart::Walk) {
+        walk_report(&seeds)?;
+    }
+    Ok(())
+}
+
+/// Final error of a foot-mounted loop the filter must stay within, % of the distance walked.
+const WALK_TARGET_PERCENT: f64 = 0.3;
+
+/// The foot-mounted part (see [`walk`]), on the walk's own board, as the datasheet gives it
+/// and calibrated.
+fn walk_report(seeds: &[u64]) -> Result<()> {
+    let board = walk::board()?;
+    let calibrated = Arc::new(walk::calibrated(&board));
+    let n = seeds.len();
+    outln!(
+        "\nfoot-mounted walk ({}) on {}, final horizontal error / distance walked, 95th percentile [worst] over the seeds",
+        walk::SCENARIO,
+        board.name
+    )?;
+    let with = walk::over_seeds(&board, seeds, true)?;
+    let without = walk::over_seeds(&board, seeds, false)?;
+    let with_cal = walk::over_seeds(&calibrated, seeds, true)?;
+    let distance_m = median(with.iter().map(|r| r.distance_m).collect());
+    let percent = |runs: &[walk::WalkResult], k: usize| -> Vec<f64> {
+        runs.iter()
+            .map(|r| 100.0 * r.final_error_m[k] / r.distance_m)
+            .collect()
+    };
+    let line = |name: &str, v: Vec<f64>, judged: bool| {
+        let p95 = drive::percentile(v.clone(), 95.0);
+        let verdict = if judged {
+            format!(
+                " (≤ {WALK_TARGET_PERCENT} %: {})",
+                verdict(p95 <= WALK_TARGET_PERCENT)
+            )
+        } else {
+            String::new()
+        };
+        outln!(
+            "  {name:<52} {p95:>6.3} % [{:>6.3}] ({:.2} m){verdict}",
+            max(&v),
+            p95 * distance_m / 100.0
+        )
+    };
+    line(
+        "filter, zero velocity at every stance",
+        percent(&with, 1),
+        true,
+    )?;
+    line(
+        &format!(
+            "  calibrated: ±{} % sensitivity, ±{}° cross-axis",
+            walk::CALIBRATED_SENSITIVITY * 100.0,
+            walk::CALIBRATED_MISALIGNMENT_RAD.to_degrees()
+        ),
+        percent(&with_cal, 1),
+        true,
+    )?;
+    line(
+        "filter without --stance (the rest detector only)",
+        percent(&without, 1),
+        false,
+    )?;
+    line("levelling", percent(&with, 0), false)?;
+    outln!("  distance walked {distance_m:.1} m")?;
+    let (lo, hi) = nees_bounds(n, 3);
+    let mean =
+        |runs: &[walk::WalkResult]| runs.iter().map(|r| r.nees_position).sum::<f64>() / n as f64;
+    outln!(
+        "  final position NEES, mean over the seeds (95 % bounds {lo:.2}–{hi:.2}): {}, calibrated {}",
+        nees_cell(0.0, mean(&with), (lo, hi)).trim_start_matches("0 s "),
+        nees_cell(0.0, mean(&with_cal), (lo, hi)).trim_start_matches("0 s ")
+    )?;
     Ok(())
 }
 

@@ -3,6 +3,17 @@
 //! program uses. The seed's board is built in (the file is embedded at compile time); a user's
 //! board is read with `--board FILE`.
 //!
+//! Two kinds of board: the seed's analog one (sensors, amplifiers, a DAQ converter: the
+//! channel's `sensitivity_mv` and `gain`, the board's `adc_*`) and a digital IMU whose parts
+//! deliver two's-complement words (`[board] digital_bits`, the channel's `lsb_per_unit`: a
+//! datasheet's sensitivity at the chosen range). A digital board is read into the same
+//! [`BoardSpec`]: its word is the code of a virtual converter of one "volt" per LSB whose
+//! working point is mid-scale, so the ticks are the word in offset binary (word + 2ⁿ⁻¹) and
+//! everything downstream — recordings, the sensor model, the simulator — stays one path.
+//!
+//! Built-in boards ([`BUILTIN_BOARDS`]): `seed` (`assets/board.toml`) and `icm42688`
+//! (`assets/boards/icm42688.toml`, a consumer 6-axis IMU for the foot-mounted walk).
+//!
 //! A mistake in a file is reported with the file, the line and the field: TOML syntax and
 //! unknown or missing fields by the parser, impossible values (a zero gain, a cut-off above
 //! what the DAQ can sample) by the checks here.
@@ -20,6 +31,19 @@ use toml::Spanned;
 /// The seed's board, as shipped.
 pub const SEED_BOARD_TOML: &str = include_str!("../../assets/board.toml");
 const SEED_BOARD_NAME: &str = "assets/board.toml";
+
+/// The built-in boards: (name for `--board` and a scenario's `board`, file, text).
+pub const BUILTIN_BOARDS: [(&str, &str, &str); 2] = [
+    ("seed", SEED_BOARD_NAME, SEED_BOARD_TOML),
+    (
+        "icm42688",
+        "assets/boards/icm42688.toml",
+        include_str!("../../assets/boards/icm42688.toml"),
+    ),
+];
+
+/// Ticks are `u16`: a converter or a digital word wider than 16 bit does not fit a record.
+const MAX_BITS: u32 = 16;
 
 /// What a part measures; sets the units of its figures in the file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -123,15 +147,97 @@ pub struct BoardDescription {
     pub parts: BTreeMap<String, PartErrors>,
     /// Tilt of every sensor's axis from mounting the package on the board, ± rad.
     pub board_misalignment_rad: f64,
+    /// The parts deliver digital words (`[board] digital_bits`), not voltages.
+    digital: bool,
+}
+
+/// The converter a board's ticks come from.
+struct Converter {
+    adc: Adc,
+    working_point_v: f64,
+    digital: bool,
+}
+
+/// The `[board]` table's converter: the DAQ of an analog board, or the virtual one of a
+/// digital board (one "volt" per LSB, the working point mid-scale).
+fn converter(b: &FileBoard, board_at: &dyn Fn(&str) -> String) -> Result<Converter> {
+    let bits_ok = |bits: u32| (8..=MAX_BITS).contains(&bits);
+    if let Some(bits) = b.digital_bits {
+        let analog = [
+            ("working_point_v", b.working_point_v.is_some()),
+            ("adc_full_scale_v", b.adc_full_scale_v.is_some()),
+            ("adc_bits", b.adc_bits.is_some()),
+        ];
+        if let Some((key, _)) = analog.iter().find(|(_, given)| *given) {
+            bail!(
+                "{}: [board] {key} is an analog board's; a board with digital_bits has no converter",
+                board_at(key)
+            );
+        }
+        if !bits_ok(bits) {
+            bail!(
+                "{}: [board] digital_bits = {bits} is not an output word width (8–{MAX_BITS})",
+                board_at("digital_bits")
+            );
+        }
+        let full_scale_v = f64::from(1u32 << bits);
+        return Ok(Converter {
+            adc: Adc { full_scale_v, bits },
+            working_point_v: full_scale_v / 2.0,
+            digital: true,
+        });
+    }
+    let (Some(working_point_v), Some(full_scale_v), Some(bits)) =
+        (b.working_point_v, b.adc_full_scale_v, b.adc_bits)
+    else {
+        let missing = [
+            ("working_point_v", b.working_point_v.is_none()),
+            ("adc_full_scale_v", b.adc_full_scale_v.is_none()),
+            ("adc_bits", b.adc_bits.is_none()),
+        ]
+        .into_iter()
+        .find(|(_, absent)| *absent)
+        .map_or("adc_bits", |(k, _)| k);
+        bail!(
+            "{}: [board] needs {missing} (an analog board), or digital_bits (a digital one)",
+            board_at("name")
+        );
+    };
+    if !(full_scale_v > 0.0 && full_scale_v.is_finite()) {
+        bail!(
+            "{}: [board] adc_full_scale_v must be a positive voltage",
+            board_at("adc_full_scale_v")
+        );
+    }
+    if !(working_point_v > 0.0 && working_point_v < full_scale_v) {
+        bail!(
+            "{}: [board] working_point_v must lie inside the converter's 0–{full_scale_v} V",
+            board_at("working_point_v"),
+        );
+    }
+    if !bits_ok(bits) {
+        bail!(
+            "{}: [board] adc_bits = {bits} is not a converter resolution (8–{MAX_BITS}: ticks are 16 bit)",
+            board_at("adc_bits"),
+        );
+    }
+    Ok(Converter {
+        adc: Adc { full_scale_v, bits },
+        working_point_v,
+        digital: false,
+    })
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileBoard {
     name: String,
-    working_point_v: f64,
-    adc_full_scale_v: f64,
-    adc_bits: u32,
+    // An analog board: the converter and the working point the amplifiers shift to.
+    working_point_v: Option<f64>,
+    adc_full_scale_v: Option<f64>,
+    adc_bits: Option<u32>,
+    /// A digital board: the width of its parts' two's-complement output words.
+    digital_bits: Option<u32>,
 }
 
 #[derive(Deserialize)]
@@ -139,8 +245,11 @@ struct FileBoard {
 struct FileChannel {
     name: String,
     part: String,
-    sensitivity_mv: f64,
-    gain: f64,
+    // Analog: mV per unit at the sensor's output, and the amplifier's gain.
+    sensitivity_mv: Option<f64>,
+    gain: Option<f64>,
+    /// Digital: output word LSB per unit at the range the part is set to.
+    lsb_per_unit: Option<f64>,
     filter_cutoff_hz: Option<f64>,
     #[serde(default)]
     value_at_working_point: f64,
@@ -211,6 +320,16 @@ impl BoardDescription {
             .expect("the embedded assets/board.toml is valid")
     }
 
+    /// A built-in board by name (see [`BUILTIN_BOARDS`]), with its text.
+    pub fn builtin(name: &str) -> Option<(Self, &'static str)> {
+        let &(_, file, text) = BUILTIN_BOARDS.iter().find(|(n, _, _)| *n == name)?;
+        // The embedded files are checked by the tests; failing here is a build defect.
+        Some((
+            Self::parse(text, file).expect("the embedded board files are valid"),
+            text,
+        ))
+    }
+
     /// Read a board description file.
     pub fn load(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path)
@@ -224,26 +343,7 @@ impl BoardDescription {
         let b = &file.board;
         // A refused value is reported at its own line (the key inside its table).
         let board_at = |key: &str| key_location(text, name, header_offset(text, "[board]"), key);
-        if !(b.adc_full_scale_v > 0.0 && b.adc_full_scale_v.is_finite()) {
-            bail!(
-                "{}: [board] adc_full_scale_v must be a positive voltage",
-                board_at("adc_full_scale_v")
-            );
-        }
-        if !(b.working_point_v > 0.0 && b.working_point_v < b.adc_full_scale_v) {
-            bail!(
-                "{}: [board] working_point_v must lie inside the converter's 0–{} V",
-                board_at("working_point_v"),
-                b.adc_full_scale_v
-            );
-        }
-        if !(8..=24).contains(&b.adc_bits) {
-            bail!(
-                "{}: [board] adc_bits = {} is not a converter resolution (8–24)",
-                board_at("adc_bits"),
-                b.adc_bits
-            );
-        }
+        let converter = converter(b, &board_at)?;
         if file.channel.len() != CHANNEL_COUNT {
             bail!(
                 "{name}: {} [[channel]] tables, the DAQ record has {CHANNEL_COUNT} (ax, ay, az, wx, wy, wz, T)",
@@ -336,9 +436,13 @@ impl BoardDescription {
                 }
                 None => (1.0, 1.0),
             };
-            let adc_tick_mv = b.adc_full_scale_v * 1e3 / f64::from(1u32 << b.adc_bits.min(24));
             let temp_cubic = match &p.temp_cubic {
+                Some(_) if converter.digital => bail!(
+                    "{}: temp_cubic is in converter ticks of an analog board; a digital board has none",
+                    here("temp_cubic")
+                ),
                 Some(c) => {
+                    let adc_tick_mv = converter.adc.lsb_v() * 1e3;
                     if !(c.coefficients.iter().all(|v| v.is_finite())
                         && c.input_mv_at_25c.is_finite()
                         && c.input_mv_per_c.is_finite()
@@ -420,15 +524,51 @@ impl BoardDescription {
                     part.kind.with_article()
                 );
             }
-            if !(c.sensitivity_mv > 0.0 && c.sensitivity_mv.is_finite()) {
-                bail!(
-                    "{}: sensitivity_mv must be positive",
-                    here("sensitivity_mv")
-                );
-            }
-            if !(c.gain > 0.0 && c.gain.is_finite()) {
-                bail!("{}: gain must be positive", here("gain"));
-            }
+            let si = part.kind.si_per_unit();
+            let (sensitivity_v_per_si, gain) = if converter.digital {
+                if let Some(key) = [("sensitivity_mv", c.sensitivity_mv), ("gain", c.gain)]
+                    .iter()
+                    .find_map(|(k, v)| v.map(|_| *k))
+                {
+                    bail!(
+                        "{}: {key} is an analog chain's; a digital board's channel has lsb_per_unit",
+                        here(key)
+                    );
+                }
+                let lsb = c.lsb_per_unit.ok_or_else(|| {
+                    anyhow!("{place}: a digital board's channel needs lsb_per_unit")
+                })?;
+                if !(lsb > 0.0 && lsb.is_finite()) {
+                    bail!("{}: lsb_per_unit must be positive", here("lsb_per_unit"));
+                }
+                // One virtual volt per LSB (see the module doc).
+                (lsb / si, 1.0)
+            } else {
+                if c.lsb_per_unit.is_some() {
+                    bail!(
+                        "{}: lsb_per_unit is a digital board's; an analog channel has sensitivity_mv and gain",
+                        here("lsb_per_unit")
+                    );
+                }
+                let (Some(sensitivity_mv), Some(gain)) = (c.sensitivity_mv, c.gain) else {
+                    let missing = if c.sensitivity_mv.is_none() {
+                        "sensitivity_mv"
+                    } else {
+                        "gain"
+                    };
+                    bail!("{place}: an analog channel needs {missing}");
+                };
+                if !(sensitivity_mv > 0.0 && sensitivity_mv.is_finite()) {
+                    bail!(
+                        "{}: sensitivity_mv must be positive",
+                        here("sensitivity_mv")
+                    );
+                }
+                if !(gain > 0.0 && gain.is_finite()) {
+                    bail!("{}: gain must be positive", here("gain"));
+                }
+                (sensitivity_mv * 1e-3 / si, gain)
+            };
             if c.filter_cutoff_hz
                 .is_some_and(|f| !(f > 0.0 && f <= 1000.0))
             {
@@ -437,12 +577,11 @@ impl BoardDescription {
                     here("filter_cutoff_hz")
                 );
             }
-            let si = part.kind.si_per_unit();
             channels.push(ChannelSpec {
                 part: c.part.clone(),
                 unit: part.kind.si_unit().to_string(),
-                sensitivity_v_per_si: c.sensitivity_mv * 1e-3 / si,
-                gain: c.gain,
+                sensitivity_v_per_si,
+                gain,
                 si_at_working_point: c.value_at_working_point * si,
                 filter_cutoff_hz: c.filter_cutoff_hz,
             });
@@ -454,11 +593,8 @@ impl BoardDescription {
             name: b.name.clone(),
             spec: BoardSpec {
                 channels,
-                working_point_v: b.working_point_v,
-                adc: Adc {
-                    full_scale_v: b.adc_full_scale_v,
-                    bits: b.adc_bits,
-                },
+                working_point_v: converter.working_point_v,
+                adc: converter.adc,
             },
             parts,
             board_misalignment_rad: {
@@ -476,7 +612,13 @@ impl BoardDescription {
                 }
                 m.to_radians()
             },
+            digital: converter.digital,
         })
+    }
+
+    /// Whether the board's parts deliver digital words (no analog chain).
+    pub fn is_digital(&self) -> bool {
+        self.digital
     }
 
     /// The error figures of the part on a channel.
@@ -582,6 +724,74 @@ mod tests {
         let e = broken("bias_correlation_s = [1.0, 1000.0]", "");
         assert!(
             e.contains("bias_instability needs bias_correlation_s"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_digital_board_reads_its_words_in_offset_binary() {
+        let (d, text) = BoardDescription::builtin("icm42688").unwrap();
+        assert!(d.is_digital() && text.contains("digital_bits = 16"));
+        let s = &d.spec;
+        // Word 0 is mid-scale, +1 g is 2048 LSB above it, 1 °/s is 16.4 LSB.
+        assert_eq!(s.si_to_ticks(Channel::Ax, 0.0), 32768);
+        assert_eq!(
+            s.si_to_ticks(Channel::Az, STANDARD_GRAVITY_M_S2),
+            32768 + 2048
+        );
+        let one_deg_s = std::f64::consts::PI / 180.0;
+        assert!((s.si_per_tick(Channel::Wz) - one_deg_s / 16.4).abs() < 1e-12);
+        // ±2000 °/s (the word ends at 1998 °/s: 16.4 LSB is the rounded 32768/2000) and ±16 g
+        // fit the 16-bit word; the temperature's zero word is 25 °C.
+        assert!(s.si_to_ticks(Channel::Wx, -1990.0 * one_deg_s) > 0);
+        assert!(s.si_to_ticks(Channel::Ay, 15.9 * STANDARD_GRAVITY_M_S2) < u16::MAX);
+        assert!((s.ticks_to_si(Channel::Temp, 32768.0) - 25.0).abs() < 1e-12);
+        let gyro = d.part_errors(Channel::Wx);
+        assert!((gyro.full_scale_si.unwrap().to_degrees() - 2000.0).abs() < 1e-9);
+        assert!(!BoardDescription::seed().is_digital());
+        assert!(BoardDescription::builtin("nope").is_none());
+    }
+
+    #[test]
+    fn a_digital_board_refuses_an_analog_chain_and_needs_its_lsb() {
+        let (_, text) = BoardDescription::builtin("icm42688").unwrap();
+        let err = |from: &str, to: &str| {
+            assert!(text.contains(from), "{from}");
+            format!(
+                "{:#}",
+                BoardDescription::parse(&text.replacen(from, to, 1), "imu.toml").unwrap_err()
+            )
+        };
+        let e = err(
+            "digital_bits = 16",
+            "digital_bits = 16
+adc_bits = 12",
+        );
+        assert!(e.contains("[board] adc_bits is an analog board's"), "{e}");
+        let e = err("digital_bits = 16", "digital_bits = 24");
+        assert!(
+            e.contains("digital_bits = 24 is not an output word width"),
+            "{e}"
+        );
+        let e = err("lsb_per_unit = 16.4", "gain = 2.0");
+        assert!(
+            e.starts_with("imu.toml:") && e.contains("channel 'wx': gain is an analog chain's"),
+            "{e}"
+        );
+        let e = err("lsb_per_unit = 2048.0\n", "");
+        assert!(
+            e.contains("channel 'ay': a digital board's channel needs lsb_per_unit"),
+            "{e}"
+        );
+        let e = err("digital_bits = 16", "");
+        assert!(e.contains("[board] needs working_point_v"), "{e}");
+        // The seed's analog board refuses a digital channel field.
+        let e = broken("gain = 1.2", "lsb_per_unit = 1.2");
+        assert!(e.contains("lsb_per_unit is a digital board's"), "{e}");
+        // Ticks are 16 bit: a wider converter does not fit a record.
+        let e = broken("adc_bits = 12", "adc_bits = 20");
+        assert!(
+            e.contains("adc_bits = 20 is not a converter resolution"),
             "{e}"
         );
     }

@@ -22,7 +22,6 @@ mod experiment;
 
 pub use experiment::{DriftSample, Experiment, READ_OUT_S, in_parallel};
 
-use crate::board::BoardDescription;
 use crate::cli::DriftArgs;
 use crate::nav::Mechanisation;
 use anyhow::{Result, anyhow};
@@ -77,10 +76,7 @@ const DYNAMIC_RATES: [(usize, f64); 2] = [(0, 150.0), (2, 500.0)];
 pub fn run(args: &DriftArgs) -> Result<()> {
     // A board file with a mistake, or a directory that cannot be made, fails now, not after
     // the experiments.
-    let board = Arc::new(match &args.board {
-        Some(path) => BoardDescription::load(path)?,
-        None => BoardDescription::seed(),
-    });
+    let board = Arc::new(crate::app::board(args.board.as_deref())?.description);
     if let Some(dir) = &args.save {
         make_save_dir(dir)?;
     }

@@ -22,7 +22,10 @@ pub fn describe(e: &NavEvent) -> (EventLevel, String) {
                         .take(6)
                         .map(|(c, o)| format!("{} {o:+.2}", c.name()))
                         .collect();
-                    format!("offsets (ticks from 2.5 V): {}", channels.join(", "))
+                    format!(
+                        "offsets (ticks from the working point): {}",
+                        channels.join(", ")
+                    )
                 }
                 NullOffsets::Si {
                     accel_m_s2: a,

@@ -29,21 +29,22 @@ const LANES: [(&str, usize); STATE_LANES + AID_KINDS] = [
     ("magnetic disturbance", 1),
     ("at rest", 2),
     ("GPS fix (within 2 s)", 3),
-    ("gravity accepted", 4),
-    ("mag heading accepted", 5),
-    ("zero velocity accepted", 6),
-    ("zero rate accepted", 7),
-    ("GPS position accepted", 8),
-    ("GPS velocity accepted", 9),
-    ("non-holonomic accepted", 10),
+    ("foot in stance", 4),
+    ("gravity accepted", 5),
+    ("mag heading accepted", 6),
+    ("zero velocity accepted", 7),
+    ("zero rate accepted", 8),
+    ("GPS position accepted", 9),
+    ("GPS velocity accepted", 10),
+    ("non-holonomic accepted", 11),
 ];
 /// Lanes for states before the aid sources' lanes.
-const STATE_LANES: usize = 4;
+const STATE_LANES: usize = 5;
 /// A fix older than this is no fix on the timeline, s (two epochs of a 1 Hz receiver).
 const GPS_LANE_AGE_S: f64 = 2.0;
 const LANE_RGBA: [u32; STATE_LANES + AID_KINDS] = [
-    0xffff40ff, 0xff4040ff, 0x40d0d0ff, 0x30e0ffff, 0x40d070ff, 0xd050e0ff, 0x4090ffff, 0xffa020ff,
-    0x30e0ffff, 0x80c0ffff, 0xc0a080ff,
+    0xffff40ff, 0xff4040ff, 0x40d0d0ff, 0x30e0ffff, 0xe0e0e0ff, 0x40d070ff, 0xd050e0ff, 0x4090ffff,
+    0xffa020ff, 0x30e0ffff, 0x80c0ffff, 0xc0a080ff,
 ];
 pub const TRUE_RGBA: u32 = 0x40d070ff;
 /// East, north, up, norm — a mode's own shade of each.
@@ -508,6 +509,7 @@ impl NavSeries {
             lanes[1] = lane(1.0, Some(d.mag_disturbed));
             lanes[2] = lane(2.0, Some(d.at_rest));
             lanes[3] = lane(3.0, d.gps_fix_age_s.map(|a| a <= GPS_LANE_AGE_S));
+            lanes[4] = lane(4.0, d.at_stance);
             for (k, a) in d.aids.iter().enumerate() {
                 let k = STATE_LANES + k;
                 lanes[k] = lane(k as f64, status(a));

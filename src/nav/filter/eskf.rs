@@ -163,8 +163,26 @@ pub fn update<const M: usize>(
     y: &SVector<f64, M>,
     s_inv: &SMatrix<f64, M, M>,
 ) -> ErrorVector {
+    update_considering(p, h, r, y, s_inv, &[])
+}
+
+/// The same update with the error states `considered` left as they are: their rows of the
+/// gain are zero (the Schmidt–Kalman "consider" update, Simon 2006, §7.4), so the measurement
+/// corrects the others while these keep their value and their variance; their correlations
+/// follow. The Joseph form holds for any gain, so P stays exact for this suboptimal one.
+pub fn update_considering<const M: usize>(
+    p: &mut Cov,
+    h: &SMatrix<f64, M, N>,
+    r: &SMatrix<f64, M, M>,
+    y: &SVector<f64, M>,
+    s_inv: &SMatrix<f64, M, M>,
+    considered: &[usize],
+) -> ErrorVector {
     let pht = *p * h.transpose();
-    let k = pht * s_inv;
+    let mut k = pht * s_inv;
+    for &i in considered {
+        k.row_mut(i).fill(0.0);
+    }
     // (I − KH) P (I − KH)ᵀ evaluated through the rank-M structure of KH: X = P − K(HP), then
     // X (I − KH)ᵀ = X − (XHᵀ)Kᵀ — the same expression, a fifth of the operations of two
     // dense 15 × 15 products.
@@ -209,6 +227,34 @@ mod tests {
         let ikh = Cov::identity() - k * h;
         let dense = ikh * p0 * ikh.transpose() + k * r * k.transpose();
         assert!((p - dense).norm() < 1e-12 * dense.norm());
+    }
+
+    #[test]
+    fn a_consider_update_leaves_its_states_and_their_variance_alone() {
+        let a = Cov::from_fn(|i, j| {
+            ((i * 5 + j * 3) % 7) as f64 * 0.02 + if i == j { 1.0 } else { 0.0 }
+        });
+        let p0 = a * a.transpose();
+        let mut h = SMatrix::<f64, 3, N>::zeros();
+        h.fixed_view_mut::<3, 3>(0, VEL)
+            .copy_from(&Matrix3::identity());
+        let r = Matrix3::identity() * 0.01;
+        let y = Vector3::new(0.1, -0.2, 0.05);
+        let (_, s_inv) = innovation(&p0, &h, &r, &y).unwrap();
+        let considered = [ATT + 2, BG + 2];
+        let mut p = p0;
+        let dx = update_considering(&mut p, &h, &r, &y, &s_inv, &considered);
+        for &i in &considered {
+            assert_eq!(dx[i], 0.0);
+            assert!((p[(i, i)] - p0[(i, i)]).abs() < 1e-12, "variance of {i}");
+        }
+        // The others are corrected (the velocity nearly to the measurement), and P stays a
+        // covariance: symmetric, positive definite, and no tighter than the optimal update's.
+        assert!(dx[VEL].abs() > 0.05);
+        assert!(p.cholesky().is_some());
+        let mut optimal = p0;
+        update(&mut optimal, &h, &r, &y, &s_inv);
+        assert!(p.trace() >= optimal.trace());
     }
 
     #[test]

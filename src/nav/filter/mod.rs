@@ -22,6 +22,7 @@ pub mod eskf;
 pub mod mag;
 pub mod rest;
 pub mod settings;
+pub mod stance;
 
 use crate::consts::STANDARD_GRAVITY_M_S2;
 use crate::nav::gps::{GpsReader, GpsRefusal};
@@ -35,6 +36,7 @@ use mag::{MagCheck, MagReference};
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 use rest::{RestDetector, RestSettings};
 pub use settings::{FilterSettings, GpsSettings, GravitySettings, NoiseSource};
+use stance::StanceDetector;
 
 /// A read-only snapshot of the filter for the visualiser and the tests.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,6 +48,9 @@ pub struct FilterDiagnostics {
     pub gps_fix_age_s: Option<f64>,
     /// The rest detector finds the board still.
     pub at_rest: bool,
+    /// The stance detector found the foot flat for the whole last epoch (None: no detector,
+    /// the board is not foot-mounted).
+    pub at_stance: Option<bool>,
     /// The last magnetometer epoch was rejected as disturbed.
     pub mag_disturbed: bool,
     /// A sensor was saturated or stuck in the last epoch.
@@ -110,6 +115,8 @@ struct Epoch {
     mag_samples: u32,
     /// Every sample of the epoch was at rest.
     rest: bool,
+    /// Every sample of the epoch was in a foot's stance (false without the detector).
+    stance: bool,
     fault: bool,
 }
 
@@ -118,6 +125,7 @@ impl Epoch {
     fn start() -> Self {
         Self {
             rest: true,
+            stance: true,
             ..Self::default()
         }
     }
@@ -183,6 +191,8 @@ pub struct Filter {
     epoch: Epoch,
     plumb: PlumbLine,
     rest: RestDetector,
+    /// The foot's stance detector, where the board is foot-mounted (`--stance on`).
+    stance: Option<StanceDetector>,
     mag_ref: Option<MagReference>,
     /// Rest window before Initialize: spreads for the noise, means for the alignment.
     window_accel: Spread,
@@ -257,6 +267,7 @@ impl Filter {
             epoch: Epoch::start(),
             plumb: PlumbLine::default(),
             rest: RestDetector::new(RestSettings::from_noise(0.0, 0.0)),
+            stance: settings.stance.map(StanceDetector::new),
             mag_ref: None,
             window_accel: Spread::default(),
             window_gyro: Spread::default(),
@@ -274,6 +285,7 @@ impl Filter {
                 aids: AidKind::ALL.map(|k| AidRecord::idle(k, 0.0)),
                 gps_fix_age_s: None,
                 at_rest: false,
+                at_stance: None,
                 mag_disturbed: false,
                 sensor_fault: false,
                 epoch: false,
@@ -423,6 +435,9 @@ impl Filter {
             filled_s: self.settings.gravity.time_constant_s,
         };
         self.rest.reset();
+        if let Some(d) = &mut self.stance {
+            d.reset();
+        }
         // The position is the world origin until a fix says where the board is.
         self.gps = GpsState {
             reader: std::mem::take(&mut self.gps.reader),
@@ -527,6 +542,10 @@ impl Filter {
         self.previous = Some((rate, accel, imu.t_s));
 
         let still = self.rest.update(imu.t_s, rate.norm(), &force);
+        let stance = self
+            .stance
+            .as_mut()
+            .is_some_and(|d| d.update(imu.t_s, &force, &rate));
         let e = &mut self.epoch;
         e.samples += 1;
         e.dt_s += dt;
@@ -538,6 +557,7 @@ impl Filter {
             e.mag_samples += 1;
         }
         e.rest &= still;
+        e.stance &= stance;
         e.fault |= fault;
         let pl = &mut self.plumb;
         if fault {
@@ -647,17 +667,28 @@ impl Filter {
             }
             let gps_moving = self.gps.says_moving(t_s);
             let moving = gps_moving || self.moving_by_aided_velocity();
-            if e.rest && moving {
-                aids[AidKind::ZeroVelocity.index()].status = AidStatus::RejectedMoving;
-                aids[AidKind::ZeroRate.index()] =
-                    self.zero_rate(t_s, &(e.gyro_raw_body / n), e.dt_s);
+            // A foot in stance is still while its walker moves on: neither the GPS's speed
+            // nor the aided one speaks against its zero velocity. No zero-rate update at a
+            // stance: a flat foot still rolls (the detector allows 17 °/s), a resting board
+            // does not.
+            if e.stance || (e.rest && !moving) {
+                // A foot-mounted board's rest is a long stance (the rest detector also fires
+                // in the last part of each stance of a walk): its updates leave the same
+                // states alone.
+                aids[AidKind::ZeroVelocity.index()] =
+                    self.zero_velocity(t_s, self.stance.is_some());
             } else if e.rest {
-                aids[AidKind::ZeroVelocity.index()] = self.zero_velocity(t_s);
+                aids[AidKind::ZeroVelocity.index()].status = AidStatus::RejectedMoving;
+            }
+            if e.rest {
                 aids[AidKind::ZeroRate.index()] =
                     self.zero_rate(t_s, &(e.gyro_raw_body / n), e.dt_s);
             }
             // After a fault the low-pass refills before it is a plumb line again.
-            if self.gps.position_set && (moving || !e.rest) {
+            // A walking foot's plumb line would average its swings' accelerations into tilt;
+            // its stances give the tilt through the zero-velocity updates instead.
+            let plumb_at_rest_only = self.gps.position_set || self.stance.is_some();
+            if plumb_at_rest_only && (moving || !e.rest) {
                 // In a run with GPS the plumb line is used at rest only. Moving, the velocity
                 // fixes carry the tilt (a tilt error shows as g·δθ of horizontal acceleration),
                 // while the plumb line would take the board's own accelerations for tilt — the
@@ -677,6 +708,7 @@ impl Filter {
             aids[AidKind::MagHeading.index()].status == AidStatus::RejectedDisturbance;
         self.diagnostics.aids = aids;
         self.diagnostics.at_rest = e.rest;
+        self.diagnostics.at_stance = self.stance.as_ref().map(|_| e.stance);
         self.diagnostics.sensor_fault = e.fault;
         self.diagnostics.epoch = true;
     }
@@ -688,6 +720,19 @@ impl Filter {
         h: &SMatrix<f64, M, N>,
         r: &SMatrix<f64, M, M>,
         y: &SVector<f64, M>,
+    ) {
+        self.try_update_considering(record, h, r, y, &[]);
+    }
+
+    /// [`Self::try_update`] leaving the error states `considered` as they are (see
+    /// [`eskf::update_considering`]).
+    fn try_update_considering<const M: usize>(
+        &mut self,
+        record: &mut AidRecord,
+        h: &SMatrix<f64, M, N>,
+        r: &SMatrix<f64, M, M>,
+        y: &SVector<f64, M>,
+        considered: &[usize],
     ) {
         for k in 0..M {
             record.innovation[k] = y[k];
@@ -704,7 +749,7 @@ impl Filter {
             record.status = AidStatus::RejectedGate;
             return;
         }
-        let dx = eskf::update(&mut self.p, h, r, y, &s_inv);
+        let dx = eskf::update_considering(&mut self.p, h, r, y, &s_inv, considered);
         self.inject(&dx);
         record.status = AidStatus::Accepted;
     }
@@ -1000,7 +1045,9 @@ impl Filter {
         rec
     }
 
-    fn zero_velocity(&mut self, t_s: f64) -> AidRecord {
+    /// `stance`: the update of a foot-mounted board, which leaves the heading and the gyro
+    /// biases alone (below).
+    fn zero_velocity(&mut self, t_s: f64, stance: bool) -> AidRecord {
         let mut rec = AidRecord::idle(AidKind::ZeroVelocity, t_s);
         rec.observation = [0.0; 3];
         // After a long unaided stretch (a carried board, no GPS) the velocity has run off by
@@ -1032,7 +1079,22 @@ impl Filter {
             .copy_from(&Matrix3::identity());
         let r = Matrix3::identity() * self.settings.zero_velocity_sigma_m_s.powi(2);
         let y = -self.translation.velocity_world_m_s;
-        self.try_update(&mut rec, &h, &r, &y);
+        // A constant heading error leaves no trace in a stride's velocity (it turns the
+        // forward acceleration sideways, whose integral over the stride is zero), but a
+        // heading error that grows — the vertical gyro's bias — does, in proportion to the
+        // stride: so the zero-velocity updates of a walk learn that bias from the sideways
+        // velocity at each footfall. Any unmodelled error of the swing leaves such a
+        // velocity too: the gyro triad's misalignment (±1.25 % cross-axis on the ICM-42688)
+        // tilts each swing's 500 °/s of pitch rate into heading and back, and the filter
+        // took it for a bias (measured on the foot walk: −11° of heading at its end from the
+        // gyros' misalignment alone, 3 m of final error). The vertical bias is learnt at rest
+        // (the zero-rate update) instead, and a stance leaves it and the heading as they are.
+        const CONSIDERED: [usize; 2] = [ATT + 2, BG + 2];
+        if stance {
+            self.try_update_considering(&mut rec, &h, &r, &y, &CONSIDERED);
+        } else {
+            self.try_update(&mut rec, &h, &r, &y);
+        }
         rec
     }
 

@@ -142,6 +142,10 @@ pub struct FilterSettings {
     pub declared_heading_sigma_rad: f64,
     /// GPS aiding (position and velocity from fixes).
     pub gps: GpsSettings,
+    /// A zero-velocity update at every footfall of a foot-mounted board (`--stance on`): the
+    /// stance detector's thresholds; None (the default) for any other mounting, where a
+    /// smooth motion would pass for a flat foot.
+    pub stance: Option<super::stance::StanceSettings>,
     /// 1 σ of the gyro and accelerometer bias left at Initialize (after the Null, if any).
     pub initial_gyro_bias_rad_s: f64,
     pub initial_accel_bias_m_s2: f64,
@@ -251,6 +255,7 @@ impl FilterSettings {
             heading_from_mag: true,
             declared_heading_sigma_rad: 2f64.to_radians(),
             gps: GpsSettings::default(),
+            stance: None,
             // What a 1 s rest window leaves of the gyro offset (noise and the wander), and an
             // accelerometer zero offset of a few mg that no level Null removed.
             initial_gyro_bias_rad_s: 0.05f64.to_radians(),

@@ -97,6 +97,8 @@ pub fn kinematics_at(scenario: &Scenario, t_s: f64, temp_c: f64) -> Kinematics {
 /// A simulated board running a scenario.
 pub struct SimBoard {
     board: BoardSpec,
+    /// The board description's name, for the run's description.
+    board_name: String,
     errors: BoardErrors,
     analog: AnalogChain,
     thermal: ThermalModel,
@@ -124,6 +126,7 @@ impl SimBoard {
         let wander = errors
             .channels
             .map(|e| BiasWander::stationary(&e, 1.0 / config.rate_hz, &mut wander_rng));
+        let board_name = description.name.clone();
         let board = description.spec;
         let schedule = config
             .scenario
@@ -149,6 +152,7 @@ impl SimBoard {
             sensor_temps_c: None,
             gps: config.scenario.gps.clone().map(gps::GpsReceiver::new),
             board,
+            board_name,
             errors,
             config,
             rng,
@@ -225,7 +229,8 @@ impl SimBoard {
 impl Source for SimBoard {
     fn describe(&self) -> String {
         format!(
-            "simulated sensor board, scenario '{}', {} Hz, {:.1} s, seed {}",
+            "simulated sensor board '{}', scenario '{}', {} Hz, {:.1} s, seed {}",
+            self.board_name,
             self.config.scenario.name,
             self.config.rate_hz,
             self.config.duration_s,

@@ -49,6 +49,18 @@ pub enum Motion {
     /// Circle the board's vertical around the plumb line (a cone: bank and pitch a quarter
     /// period apart), tilted by up to `amplitude_deg`, fading in and out over one period.
     Circle { amplitude_deg: f64, period_s: f64 },
+    /// A foot-mounted board walking `strides` strides of `stride_m` (one foot's cycle: a
+    /// stance, flat and still, then a swing), turning the heading by `turn_deg` in all, spread
+    /// evenly over the swings. Each swing lifts the foot by `lift_m` and pitches it down at
+    /// toe-off and up before heel strike by up to `pitch_deg`; see [`foot_swing`].
+    Foot {
+        strides: u32,
+        stride_m: f64,
+        turn_deg: f64,
+        stance_fraction: f64,
+        lift_m: f64,
+        pitch_deg: f64,
+    },
     /// Travel along the held heading at `speed_m_s`, reaching it and stopping smoothly within
     /// `ramp_s`; a walk also bobs the board `bob_m` up and down with every step and sways it
     /// `sway_deg` in bank once per two steps (a drive does neither).
@@ -98,6 +110,8 @@ pub struct Scenario {
     pub environment: super::thermal::ThermalEnvironment,
     /// A GPS receiver on the board, if the scenario has one.
     pub gps: Option<super::gps::GpsSettings>,
+    /// The built-in board the scenario is made for (`--board` overrides it); None: the seed's.
+    pub board: Option<String>,
     pub segments: Vec<Segment>,
     /// Start pose of each segment, precomputed (index i is the pose when segment i starts).
     start_poses: Vec<Pose>,
@@ -106,9 +120,9 @@ pub struct Scenario {
 }
 
 /// Names of the built-in scenarios, the default first.
-pub const SCENARIO_NAMES: [&str; 10] = [
+pub const SCENARIO_NAMES: [&str; 11] = [
     "demo", "still", "loop", "circle30", "circle70", "swing30", "swing70", "chamber", "walk",
-    "drive",
+    "drive", "foot",
 ];
 
 impl Scenario {
@@ -158,6 +172,7 @@ impl Scenario {
             description,
             environment: super::thermal::ThermalEnvironment::Duct { ambient_c: 25.0 },
             gps: None,
+            board: None,
             segments,
             start_poses,
             start_times_s,
@@ -209,6 +224,35 @@ fn fade_envelope(duration_s: f64, period_s: f64, tau_s: f64) -> f64 {
     smoothstep5(tau_s / fade_s) * smoothstep5((duration_s - tau_s) / fade_s)
 }
 
+/// Where a swinging foot is at fraction `x` of its swing, each part as a fraction of its
+/// full value.
+struct FootSwing {
+    /// Of the stride (0 → 1).
+    forward: f64,
+    /// Of the lift (0 → 1 → 0).
+    lift: f64,
+    /// Of the pitch amplitude: −1 near toe-off (heel up, toe down), +1 before heel strike
+    /// (toe up), 0 at both ends.
+    pitch: f64,
+}
+
+/// The swing of a foot (Perry & Burnfield, "Gait Analysis", 2010, ch. 2: toe-off with the
+/// heel raised, the foot pitched toe-up at initial contact, flat through stance). Each part
+/// and its first two derivatives are zero at both ends (x³(1−x)³ factors, quintic
+/// smoothstep), so the foot leaves and reaches stance with zero velocity, rate and
+/// acceleration: the stance is truly still, as a zero-velocity update assumes.
+fn foot_swing(x: f64) -> FootSwing {
+    let x = x.clamp(0.0, 1.0);
+    let bump = 64.0 * (x * (1.0 - x)).powi(3);
+    // The peak of bump·(1 − 2x), at x ≈ 0.31, is 0.23802: normalise it to ±1.
+    const PITCH_PEAK: f64 = 0.238_018_4;
+    FootSwing {
+        forward: smoothstep5(x),
+        lift: bump,
+        pitch: -bump * (1.0 - 2.0 * x) / PITCH_PEAK,
+    }
+}
+
 /// Unit vector of a heading in the world (ENU).
 fn heading_direction(heading_rad: f64) -> Vector3<f64> {
     Vector3::new(heading_rad.sin(), heading_rad.cos(), 0.0)
@@ -216,6 +260,7 @@ fn heading_direction(heading_rad: f64) -> Vector3<f64> {
 
 fn end_pose(start: &Pose, segment: &Segment) -> Pose {
     match segment.motion {
+        Motion::Foot { .. } => pose_in_segment(start, segment, segment.duration_s),
         Motion::Hold | Motion::Swing { .. } | Motion::Circle { .. } => *start,
         Motion::Walk {
             speed_m_s, ramp_s, ..
@@ -247,6 +292,37 @@ fn end_pose(start: &Pose, segment: &Segment) -> Pose {
 fn pose_in_segment(start: &Pose, s: &Segment, tau_s: f64) -> Pose {
     match s.motion {
         Motion::Hold => *start,
+        Motion::Foot {
+            strides,
+            stride_m,
+            turn_deg,
+            stance_fraction,
+            lift_m,
+            pitch_deg,
+        } => {
+            let n = f64::from(strides.max(1));
+            let period_s = s.duration_s / n;
+            let turn_per_stride_rad = turn_deg.to_radians() / n;
+            // Stride k starts at heading h0 + k·turn/n and moves along the chord of its turn.
+            let k = ((tau_s / period_s).floor() as u32).min(strides.max(1) - 1);
+            let u = (tau_s / period_s - f64::from(k)).clamp(0.0, 1.0);
+            let h0 = start.angles.heading_rad;
+            let chord = |j: u32| {
+                heading_direction(h0 + turn_per_stride_rad * (f64::from(j) + 0.5)) * stride_m
+            };
+            let mut pose = *start;
+            pose.position_world_m += (0..k).map(chord).sum::<Vector3<f64>>();
+            pose.angles.heading_rad = h0 + turn_per_stride_rad * f64::from(k);
+            if u > stance_fraction {
+                let x = (u - stance_fraction) / (1.0 - stance_fraction);
+                let swing = foot_swing(x);
+                pose.position_world_m += chord(k) * swing.forward;
+                pose.position_world_m.z += lift_m * swing.lift;
+                pose.angles.heading_rad += turn_per_stride_rad * swing.forward;
+                pose.angles.pitch_rad += pitch_deg.to_radians() * swing.pitch;
+            }
+            pose
+        }
         Motion::MoveTo { .. } => {
             let end = end_pose(start, s);
             let w = smoothstep5(tau_s / s.duration_s);
@@ -385,6 +461,39 @@ mod tests {
         };
         assert!(speed(t0 + 0.999).abs() > 1.3 && speed(t0 + 1.001) < 1.41);
         assert!(speed(t0 + 0.01) < 0.01);
+    }
+
+    #[test]
+    fn the_foot_walk_closes_its_loop_in_strides_a_seed_board_cannot_follow() {
+        let s = Scenario::builtin("foot").unwrap();
+        assert_eq!(s.board.as_deref(), Some("icm42688"));
+        let dt = 1.0 / 300.0;
+        let n = (s.duration_s() / dt) as usize;
+        let (mut walked_m, mut peak_rate, mut still_s) = (0.0, 0.0f64, 0.0);
+        let mut previous = s.pose_at(0.0).position_world_m;
+        for k in 1..=n {
+            let t = k as f64 * dt;
+            let kin = crate::source::sim::kinematics_at(&s, t, 25.0);
+            let p = kin.truth.position_world_m;
+            walked_m += (p - previous).xy().norm();
+            previous = p;
+            peak_rate = peak_rate.max(kin.body_rate_rad_s.norm().to_degrees());
+            if kin.truth.velocity_world_m_s.norm() < 1e-9 && kin.body_rate_rad_s.norm() < 1e-9 {
+                still_s += dt;
+            }
+        }
+        // 2 × 30.8 m + 2 × 19.6 m + 4 corners of 2 m, back to the start.
+        assert!((walked_m - 108.8).abs() < 0.05, "{walked_m} m");
+        assert!(s.pose_at(s.duration_s()).position_world_m.norm() < 1e-9);
+        // The swings turn far beyond the seed's ENV05 (80 °/s), within the ICM-42688's 2000.
+        assert!((300.0..1000.0).contains(&peak_rate), "{peak_rate} °/s");
+        // The stances are truly still: 40 % of each walked stride, 30 % of each jogged one,
+        // plus the rests (12 s before, 5 s after).
+        let strides_still_s = 0.4 * (24.2 + 4.0 * 2.2 + 15.4 + 15.4) + 0.3 * 10.5;
+        assert!(
+            (still_s - (17.0 + strides_still_s)).abs() < 0.5,
+            "{still_s} s still"
+        );
     }
 
     #[test]

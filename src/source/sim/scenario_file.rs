@@ -16,7 +16,7 @@ use serde::Deserialize;
 use std::path::Path;
 use toml::Spanned;
 
-const BUILTIN: [(&str, &str); 10] = [
+const BUILTIN: [(&str, &str); 11] = [
     ("demo", include_str!("../../../assets/scenarios/demo.toml")),
     (
         "still",
@@ -48,6 +48,7 @@ const BUILTIN: [(&str, &str); 10] = [
         "drive",
         include_str!("../../../assets/scenarios/drive.toml"),
     ),
+    ("foot", include_str!("../../../assets/scenarios/foot.toml")),
 ];
 
 /// The text of a built-in scenario.
@@ -66,6 +67,8 @@ struct File {
     name: String,
     #[serde(default)]
     description: String,
+    /// The built-in board the scenario is made for (`--board` overrides it).
+    board: Option<Spanned<String>>,
     environment: Option<Spanned<FileEnvironment>>,
     gps: Option<Spanned<FileGps>>,
     segment: Vec<Spanned<FileSegment>>,
@@ -124,6 +127,7 @@ enum FileMotion {
     Circle,
     Walk,
     Drive,
+    Foot,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -157,6 +161,12 @@ struct FileSegment {
     speed_m_s: Option<f64>,
     step_hz: Option<f64>,
     bob_m: Option<f64>,
+    // foot (strides of a foot-mounted board)
+    strides: Option<u32>,
+    stride_m: Option<f64>,
+    turn_deg: Option<f64>,
+    stance_fraction: Option<f64>,
+    lift_m: Option<f64>,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -224,6 +234,16 @@ pub fn parse(text: &str, file: &str) -> Result<Scenario> {
             ("step_hz", s.step_hz.is_some()),
             ("bob_m", s.bob_m.is_some()),
         ];
+        let foot_fields = [
+            ("strides", s.strides.is_some()),
+            ("stride_m", s.stride_m.is_some()),
+            ("turn_deg", s.turn_deg.is_some()),
+            ("stance_fraction", s.stance_fraction.is_some()),
+            ("lift_m", s.lift_m.is_some()),
+        ];
+        if s.motion != FileMotion::Foot {
+            misplaced(&foot_fields)?;
+        }
         match s.motion {
             FileMotion::Walk => {}
             // A drive has a speed, but no steps.
@@ -231,6 +251,12 @@ pub fn parse(text: &str, file: &str) -> Result<Scenario> {
             _ => misplaced(&walk_fields)?,
         }
         let motion = match s.motion {
+            FileMotion::Foot => {
+                // The foot's pitch is its own (pitch_deg: its amplitude), not a pose to move to.
+                misplaced(&[move_fields[0], move_fields[2], move_fields[3]])?;
+                misplaced(&swing_fields)?;
+                foot_motion(&at, s)?
+            }
             FileMotion::Hold => {
                 misplaced(&move_fields)?;
                 misplaced(&swing_fields)?;
@@ -377,6 +403,24 @@ pub fn parse(text: &str, file: &str) -> Result<Scenario> {
         });
     }
     let mut scenario = Scenario::new(parsed.name, parsed.description, segments);
+    if let Some(board) = &parsed.board {
+        let name = board.get_ref();
+        if !crate::board::description::BUILTIN_BOARDS
+            .iter()
+            .any(|b| b.0 == name)
+        {
+            let names: Vec<&str> = crate::board::description::BUILTIN_BOARDS
+                .iter()
+                .map(|b| b.0)
+                .collect();
+            bail!(
+                "{}: board = \"{name}\" is not a built-in board ({})",
+                crate::toml_file::key_location(text, file, 0, "board"),
+                names.join(", ")
+            );
+        }
+        scenario.board = Some(name.clone());
+    }
     if let Some(env) = &parsed.environment {
         let at = TablePlace::new(text, file, env.span().start, "[environment]");
         let e = env.get_ref();
@@ -449,6 +493,60 @@ pub fn parse(text: &str, file: &str) -> Result<Scenario> {
     Ok(scenario)
 }
 
+/// The strides of a foot-mounted board, checked. A stride is one foot's cycle, 0.5–2.5 s
+/// (running to a slow walk); what the file leaves out is a walk's (Perry & Burnfield 2010:
+/// the foot flat and still for 40 % of the cycle, lifted ~15 cm at the ankle, pitched ~30°
+/// at toe-off and heel strike).
+fn foot_motion(at: &TablePlace, s: &FileSegment) -> Result<Motion> {
+    let strides = s
+        .strides
+        .ok_or_else(|| anyhow!("{at}: a foot segment needs strides"))?;
+    let stride_m = s
+        .stride_m
+        .ok_or_else(|| anyhow!("{at}: a foot segment needs stride_m"))?;
+    if strides == 0 {
+        bail!("{}: strides must be at least 1", at.key("strides"));
+    }
+    let period_s = s.duration_s / f64::from(strides);
+    if !(0.5..=2.5).contains(&period_s) {
+        bail!(
+            "{}: {strides} strides in {} s is {period_s:.2} s a stride, outside a walker's or runner's 0.5–2.5 s",
+            at.key("duration_s"),
+            s.duration_s
+        );
+    }
+    if !(stride_m > 0.0 && stride_m <= 4.0) {
+        bail!("{}: stride_m must be in (0, 4] m", at.key("stride_m"));
+    }
+    let turn_deg = s.turn_deg.unwrap_or(0.0);
+    if !(turn_deg.is_finite() && turn_deg.abs() <= 720.0) {
+        bail!("{}: turn_deg must be within ±720°", at.key("turn_deg"));
+    }
+    let stance_fraction = s.stance_fraction.unwrap_or(0.4);
+    if !(0.1..=0.8).contains(&stance_fraction) {
+        bail!(
+            "{}: stance_fraction must be in [0.1, 0.8] of the stride",
+            at.key("stance_fraction")
+        );
+    }
+    let lift_m = s.lift_m.unwrap_or(0.15);
+    if !(0.0..=0.5).contains(&lift_m) {
+        bail!("{}: lift_m must be in [0, 0.5] m", at.key("lift_m"));
+    }
+    let pitch_deg = s.pitch_deg.unwrap_or(30.0);
+    if !(pitch_deg.is_finite() && pitch_deg.abs() <= 80.0) {
+        bail!("{}: pitch_deg must be within ±80°", at.key("pitch_deg"));
+    }
+    Ok(Motion::Foot {
+        strides,
+        stride_m,
+        turn_deg,
+        stance_fraction,
+        lift_m,
+        pitch_deg,
+    })
+}
+
 /// The amplitude and period a periodic motion needs, checked.
 fn periodic(
     at: &TablePlace,
@@ -481,6 +579,7 @@ fn motion_name(m: FileMotion) -> &'static str {
         FileMotion::Circle => "circle",
         FileMotion::Walk => "walk",
         FileMotion::Drive => "drive",
+        FileMotion::Foot => "foot",
     }
 }
 

@@ -1,0 +1,47 @@
+//! The foot-mounted walk end to end (issue 11, items 5, 6 and 10): the built-in `foot` walk
+//! (108.8 m round a rectangle, one side jogged) on its consumer IMU, over a few seeds, holding
+//! the bars the `accuracy` report measures over 20 (README, "Foot-mounted"): with the board
+//! calibrated, the final error stays within 0.3 % of the distance walked; on the datasheet's
+//! board it misses (the part's sensitivity and cross-axis tolerances turn the heading in every
+//! turn) and is held at today's level, and the stance updates must beat the filter without
+//! them many times over.
+
+use lowcost_ins::accuracy::walk;
+use std::sync::Arc;
+
+const SEEDS: [u64; 5] = [1, 2, 3, 4, 5];
+
+fn percent(runs: &[walk::WalkResult]) -> Vec<f64> {
+    runs.iter()
+        .map(|r| 100.0 * r.final_error_m[1] / r.distance_m)
+        .collect()
+}
+
+fn worst(v: &[f64]) -> f64 {
+    v.iter().copied().fold(0.0, f64::max)
+}
+
+#[test]
+fn a_calibrated_foot_closes_its_loop_within_three_per_mille() {
+    let board = Arc::new(walk::calibrated(&walk::board().unwrap()));
+    let runs = walk::over_seeds(&board, &SEEDS, true).unwrap();
+    for r in &runs {
+        assert!(r.distance_m > 100.0, "walked {:.1} m", r.distance_m);
+    }
+    let e = worst(&percent(&runs));
+    assert!(e <= 0.3, "final error {e:.3} % of the distance walked");
+}
+
+#[test]
+fn the_stance_updates_bound_the_datasheet_boards_walk() {
+    let board = walk::board().unwrap();
+    let with = percent(&walk::over_seeds(&board, &SEEDS, true).unwrap());
+    let without = percent(&walk::over_seeds(&board, &SEEDS, false).unwrap());
+    let (w, wo) = (worst(&with), worst(&without));
+    assert!(w <= 2.5, "with stance updates {w:.2} % (today ≤ 2 %)");
+    let best_without = without.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(
+        best_without > 2.0 * w,
+        "without them {best_without:.2} %–{wo:.2} %, with {w:.2} %"
+    );
+}
