@@ -346,6 +346,11 @@ pub struct ImportArgs {
     /// The log file (or, for the gnss-ins-sim preset, its directory).
     #[arg(value_name = "PATH")]
     pub path: PathBuf,
+    /// A GPS log beside the IMU log, merged in by time: columns time, latitude °, longitude °,
+    /// height m [, σ latitude, σ longitude, σ height m] in the IMU log's clock and time unit,
+    /// or NMEA (GGA with its RMC/VTG/GST; time = UTC time of day, s).
+    #[arg(long, value_name = "FILE")]
+    pub gps: Option<PathBuf>,
     #[command(flatten)]
     pub layout: LayoutArgs,
     #[command(flatten)]

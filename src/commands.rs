@@ -102,7 +102,13 @@ pub fn import(args: &ImportArgs, out: &OutputArgs) -> Result<Session> {
             args.path.display()
         );
     }
-    let source = ImportSource::open(&args.path, &spec)?;
+    let mut source = ImportSource::open(&args.path, &spec)?;
+    if let Some(gps) = &args.gps {
+        if !gps.is_file() {
+            bail!("{}: no such GPS file", gps.display());
+        }
+        source = source.with_gps_file(gps)?;
+    }
     si_session(Box::new(source), &args.start, &args.nav, out)
 }
 

@@ -39,3 +39,21 @@ fn an_outage_is_bridged_for_ten_seconds() {
         "after 30 s: {after_30:.1} m (today ≈ 45 m)"
     );
 }
+
+#[test]
+fn an_antenna_on_the_roof_is_taken_from_the_board_file() {
+    // The antenna 1.5 m ahead of and 1.2 m above the IMU, a car's roof: the simulator places
+    // the fixes there, the filter takes the lever arm from the same file.
+    let text = lowcost_ins::board::description::SEED_BOARD_TOML.replacen(
+        "board_misalignment_deg = 0.5",
+        "board_misalignment_deg = 0.5\ngps_antenna_body_m = [0.0, 1.5, 1.2]",
+        1,
+    );
+    let board = Arc::new(BoardDescription::parse(&text, "roof.toml").unwrap());
+    assert_eq!(board.gps_antenna_body_m.y, 1.5);
+    let runs = drive::over_seeds(&board, &[1, 2, 3], false, false).unwrap();
+    let pos = median(runs.iter().map(|r| r.position_rms_m[1]).collect());
+    let heading = median(runs.iter().map(|r| r.heading_rms_deg[1]).collect());
+    assert!(pos <= 1.5, "position RMS {pos:.2} m with the lever arm");
+    assert!(heading <= 1.2, "heading RMS {heading:.2}°");
+}

@@ -149,6 +149,9 @@ pub struct BoardDescription {
     pub board_misalignment_rad: f64,
     /// The parts deliver digital words (`[board] digital_bits`), not voltages.
     digital: bool,
+    /// Where the GPS antenna sits in the body frame (x right, y forward, z up), m: the lever
+    /// arm between the fixes and the IMU (`[mounting] gps_antenna_body_m`; zero without).
+    pub gps_antenna_body_m: nalgebra::Vector3<f64>,
 }
 
 /// The converter a board's ticks come from.
@@ -300,6 +303,9 @@ struct FileTempCubic {
 struct FileMounting {
     #[serde(default)]
     board_misalignment_deg: f64,
+    /// The GPS antenna in the body frame (x right, y forward, z up), m.
+    #[serde(default)]
+    gps_antenna_body_m: Option<[f64; 3]>,
 }
 
 #[derive(Deserialize)]
@@ -613,6 +619,21 @@ impl BoardDescription {
                 m.to_radians()
             },
             digital: converter.digital,
+            gps_antenna_body_m: {
+                let a = file.mounting.gps_antenna_body_m.unwrap_or([0.0; 3]);
+                if !a.iter().all(|v| v.is_finite() && v.abs() <= 50.0) {
+                    bail!(
+                        "{}: [mounting] gps_antenna_body_m must be three distances within ±50 m",
+                        key_location(
+                            text,
+                            name,
+                            header_offset(text, "[mounting]"),
+                            "gps_antenna_body_m"
+                        )
+                    );
+                }
+                nalgebra::Vector3::from(a)
+            },
         })
     }
 

@@ -30,9 +30,20 @@ pub fn default_blueprint(channels: RawChannels, truth: bool, modes: &[ModeId]) -
         Spatial3DView::new("Attitude (board ×10, world ENU)")
             .with_origin(paths::ATTITUDE)
             .into(),
-        Spatial3DView::new("Trajectory (world ENU, m)")
-            .with_origin(paths::WORLD)
-            .into(),
+        // Two views of the trajectory: one that follows the estimated board (its origin is
+        // the board's translation, its contents what is drawn about the board — so the board,
+        // the true one, the 1σ ellipsoid and the fix never shrink to a dot however far the
+        // path runs), and the whole path.
+        Tabs::new([
+            Spatial3DView::new("Around the board (follows it, m)")
+                .with_origin(paths::FOLLOW)
+                .with_contents(["$origin/**"])
+                .into(),
+            Spatial3DView::new("Trajectory (world ENU, m)")
+                .with_origin(paths::WORLD)
+                .into(),
+        ])
+        .into(),
     ]);
     let left = Vertical::new([cockpit.into(), scene.into()]).with_row_shares([1.3, 1.0]);
 

@@ -261,3 +261,30 @@ impl PoseColumns {
         Ok(())
     }
 }
+
+/// The 1σ position ellipse at display rate, sent as columns: half sizes per frame (its
+/// centre is its entity's origin, the estimated board; colour and fill are static).
+#[derive(Default)]
+pub struct SigmaColumns {
+    times_s: Vec<f64>,
+    half_sizes_m: Vec<[f32; 3]>,
+}
+
+impl SigmaColumns {
+    pub fn push(&mut self, t_s: f64, sigma_m: [f32; 3]) {
+        self.times_s.push(t_s);
+        self.half_sizes_m.push(sigma_m);
+    }
+
+    pub fn flush(&mut self, rec: &RecordingStream) -> Result<()> {
+        if self.times_s.is_empty() {
+            return Ok(());
+        }
+        let times = time_column(&mut self.times_s);
+        let ellipsoids = rerun::Ellipsoids3D::update_fields()
+            .with_half_sizes(self.half_sizes_m.drain(..))
+            .columns_of_unit_batches()?;
+        rec.send_columns(super::paths::POSITION_SIGMA, [times], ellipsoids)?;
+        Ok(())
+    }
+}

@@ -13,7 +13,7 @@
 
 use super::attitude_view;
 use super::cockpit::{self, Layer};
-use super::columns::{LayerColumns, PoseColumns, SeriesGroup, flip_y};
+use super::columns::{LayerColumns, PoseColumns, SeriesGroup, SigmaColumns, flip_y};
 use super::mode_series::{NavSeries, mode_rgba};
 use super::paths;
 use crate::attitude::EulerAngles;
@@ -132,6 +132,9 @@ pub struct RerunLogger {
     horizon_symbols: LayerColumns,
     compass_readout: LayerColumns,
     compass_card: PoseColumns,
+    /// The estimated position (translation only) and, below it, the attitude.
+    follow: PoseColumns,
+    position_sigma: SigmaColumns,
     board: PoseColumns,
     true_board: PoseColumns,
     /// The same two boards in the attitude view: rotation only, at the origin.
@@ -158,6 +161,8 @@ const FLUSHES_PER_SYNC: u64 = 4;
 
 /// The board: 16 × 24 × 4 cm (long axis y), solid for the estimate, wireframe for truth.
 const BOARD_HALF_SIZE_M: [f32; 3] = [0.08, 0.12, 0.02];
+/// The 1σ position ellipse: a pale version of the filter's blue.
+const SIGMA_RGBA: u32 = 0x3aa0ffa0;
 
 const TRUE_RGBA: u32 = 0x40d070ff;
 const GPS_RGBA: u32 = 0x40c0ffff;
@@ -220,6 +225,14 @@ impl RerunLogger {
             ModeId::Levelling
         });
         rec.log_static(paths::WORLD, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        // The follow view's origin is below `world`: it needs its own up axis.
+        rec.log_static(paths::FOLLOW, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        rec.log_static(
+            paths::POSITION_SIGMA,
+            &rerun::Ellipsoids3D::update_fields()
+                .with_colors([SIGMA_RGBA])
+                .with_fill_mode(rerun::FillMode::MajorWireframe),
+        )?;
         use cockpit::{DRAW_ORDER_FILL, DRAW_ORDER_FRAME, DRAW_ORDER_SYMBOLS};
         let frame_labels = paths::HORIZON_STATIC_LABELS;
         log_static_layer(
@@ -310,6 +323,8 @@ impl RerunLogger {
             horizon_symbols,
             compass_readout,
             compass_card: PoseColumns::new(paths::COMPASS_CARD),
+            follow: PoseColumns::new(paths::FOLLOW),
+            position_sigma: SigmaColumns::default(),
             board: PoseColumns::new(paths::BOARD),
             true_board: PoseColumns::new(paths::TRUE_BOARD),
             attitude_board: PoseColumns::new(paths::ATTITUDE_BOARD),
@@ -419,8 +434,17 @@ impl RerunLogger {
         self.compass_card.push(t_s, [0.0; 3], xyzw(&card));
 
         let p = cockpit_solution.position_world_m;
+        self.follow
+            .push(t_s, f32x3(&p), xyzw(&UnitQuaternion::identity()));
         self.board
-            .push(t_s, f32x3(&p), xyzw(&cockpit_solution.world_from_body));
+            .push(t_s, [0.0; 3], xyzw(&cockpit_solution.world_from_body));
+        // The horizontal 1σ ellipse (east, north), flat: a 3D ellipsoid's vertical σ is a
+        // GPS's worst axis and would frame the view on it, shrinking the board to a dot.
+        if let Some(sigma) = cockpit_solution.sigma {
+            let sigma_m = sigma.position_world_m;
+            self.position_sigma
+                .push(t_s, [sigma_m.x as f32, sigma_m.y as f32, 0.0]);
+        }
         self.attitude_board
             .push(t_s, [0.0; 3], xyzw(&cockpit_solution.world_from_body));
         let origin = self.truth_origin_m.unwrap_or_default();
@@ -440,8 +464,9 @@ impl RerunLogger {
                     false,
                 )?;
             }
+            // Below the estimated board's translation: the offset between the two.
             self.true_board
-                .push(t_s, f32x3(&tp), xyzw(&t.world_from_body));
+                .push(t_s, f32x3(&(tp - p)), xyzw(&t.world_from_body));
             self.attitude_true_board
                 .push(t_s, [0.0; 3], xyzw(&t.world_from_body));
         }
@@ -490,8 +515,10 @@ impl RerunLogger {
         ] {
             l.flush(rec)?;
         }
+        self.position_sigma.flush(rec)?;
         for p in [
             &mut self.compass_card,
+            &mut self.follow,
             &mut self.board,
             &mut self.true_board,
             &mut self.attitude_board,

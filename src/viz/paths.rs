@@ -30,10 +30,18 @@ pub const ATTITUDE_TRUE_BOARD_BOX: &str = "attitude/true_board/box";
 pub const ATTITUDE_TRUE_BOARD_NOSE: &str = "attitude/true_board/nose";
 
 pub const WORLD: &str = "world";
-pub const BOARD: &str = "world/board";
-pub const BOARD_BOX: &str = "world/board/box";
-pub const TRUE_BOARD: &str = "world/true_board";
-pub const TRUE_BOARD_BOX: &str = "world/true_board/box";
+/// Translation only: the Cockpit mode's estimated position. Everything drawn about the board
+/// hangs below it, so the view with this origin follows the board while the whole-path view
+/// (origin `world`) shows the same entities where they are.
+pub const FOLLOW: &str = "world/follow";
+/// Rotation only (below `FOLLOW`): the estimated attitude.
+pub const BOARD: &str = "world/follow/board";
+pub const BOARD_BOX: &str = "world/follow/board/box";
+/// The true board relative to the estimated one: translation true − estimated position.
+pub const TRUE_BOARD: &str = "world/follow/true_board";
+pub const TRUE_BOARD_BOX: &str = "world/follow/true_board/box";
+/// The filter's horizontal 1σ position ellipse about the estimate (east, north).
+pub const POSITION_SIGMA: &str = "world/follow/position_sigma";
 pub const PATH_TRUE: &str = "world/path/true";
 pub const PATH_GPS: &str = "world/path/gps";
 pub const GPS_FIX: &str = "world/gps";

@@ -885,11 +885,18 @@ impl Filter {
             if fast && heading_sigma > gs.course_heading_above_sigma_rad {
                 self.heading_from_course(&vh, events);
             }
-            let v = self.translation.velocity_world_m_s;
+            // The antenna moves with the board and with the turn of its lever arm, C (ω × l);
+            // a rotation δθ turns that term too: −[C (ω × l)]× δθ.
+            let rate_body = self.previous.map_or(Vector3::zeros(), |p| p.0);
+            let lever_velocity = c * rate_body.cross(&self.settings.gps.lever_arm_body_m);
+            let v = self.translation.velocity_world_m_s + lever_velocity;
             let y = nalgebra::Vector2::new(vh.x - v.x, vh.y - v.y);
             let mut h = SMatrix::<f64, 2, N>::zeros();
             h[(0, VEL)] = 1.0;
             h[(1, VEL + 1)] = 1.0;
+            let turn = -skew(&lever_velocity);
+            h.fixed_view_mut::<2, 3>(0, ATT)
+                .copy_from(&turn.fixed_view::<2, 3>(0, 0));
             let r = nalgebra::Matrix2::identity() * var_v;
             self.try_update(&mut vel, &h, &r, &y);
             if self.persistently_rejected(1, &vel) {
@@ -902,7 +909,7 @@ impl Filter {
                 // East and north only: the vertical velocity stays as it is.
                 self.reset_block(
                     VEL,
-                    &Vector3::new(vh.x, vh.y, 0.0),
+                    &Vector3::new(vh.x - lever_velocity.x, vh.y - lever_velocity.y, 0.0),
                     &Vector3::new(var_v, var_v, 0.0),
                     [true, true, false],
                 );

@@ -198,8 +198,13 @@ impl FilterSettings {
             accel_bias_m_s2: worst(a, &|p| p.bias_instability_si),
             accel_bias_tau_s: band(a),
         };
+        let gps = GpsSettings {
+            lever_arm_body_m: board.gps_antenna_body_m,
+            ..GpsSettings::default()
+        };
         Self {
             noise: NoiseSource::Given(noise),
+            gps,
             // After the seed's Null the biases left are the wander since (≈ its σ).
             initial_gyro_bias_rad_s: noise.gyro_bias_rad_s,
             initial_accel_bias_m_s2: noise.accel_bias_m_s2,

@@ -14,6 +14,7 @@
 
 use super::EventLevel;
 use super::gnss_ins_sim::SimDir;
+use super::gps_file::FileFix;
 use super::lines::{LogLines, count_lines};
 use super::reader::{Geodetic, ImuValues, LineDecoder, LineOutcome};
 use super::skip::{SkipCounts, SkipKind};
@@ -49,6 +50,8 @@ pub struct ImportSummary {
     pub gps_fixes: u64,
     /// Fixes whose position was a placeholder (0°, 0°) or impossible: kept as "no fix".
     pub gps_without_position: u64,
+    /// Lines of a separate GPS file (`--gps`) that were neither a fix nor a comment.
+    pub gps_lines_skipped: u64,
     pub skipped: SkipCounts,
     /// Forward gaps in time (kept, warned about).
     pub jumps: u64,
@@ -88,6 +91,9 @@ impl fmt::Display for ImportSummary {
                     self.gps_without_position
                 )?;
             }
+        }
+        if self.gps_lines_skipped > 0 {
+            write!(f, "; {} GPS line(s) left out", self.gps_lines_skipped)?;
         }
         if let Some(r) = self.timeline.mean_rate_hz {
             write!(f, "; mean rate {r:.2} Hz")?;
@@ -175,8 +181,8 @@ pub struct ImportSource {
     seq: u64,
     last_t_s: f64,
     queue: VecDeque<SourceItem>,
-    /// GPS fixes of a separate file, device time, in order.
-    fixes: VecDeque<(f64, Geodetic)>,
+    /// GPS fixes of a separate file (gnss-ins-sim's, or `--gps FILE`), device time, in order.
+    fixes: VecDeque<FileFix>,
     gps_origin: Option<Geodetic>,
     last_position: Option<Geodetic>,
     notes_given: [u64; SkipKind::ALL.len() + 2],
@@ -237,7 +243,16 @@ impl ImportSource {
         let expected = lines_total.checked_sub(scan.header_lines);
         let decoder = LineDecoder::new(&spec);
         let fixes = match &origin {
-            Origin::Dir(d) => d.fixes.iter().copied().collect(),
+            Origin::Dir(d) => d
+                .fixes
+                .iter()
+                .map(|&(device_t_s, p)| FileFix {
+                    device_t_s,
+                    position: Some(p),
+                    accuracy_m: None,
+                    nmea: Vec::new(),
+                })
+                .collect(),
             Origin::File(_) => VecDeque::new(),
         };
         let lines = origin.lines()?;
@@ -266,6 +281,7 @@ impl ImportSource {
                 samples: 0,
                 gps_fixes: 0,
                 gps_without_position: 0,
+                gps_lines_skipped: 0,
                 skipped: SkipCounts::default(),
                 jumps: 0,
                 clock_restarts: 0,
@@ -292,6 +308,41 @@ impl ImportSource {
             held: None,
             done: false,
         })
+    }
+
+    /// Merge the fixes of a separate GPS file (`--gps FILE`) into the samples by time. A log
+    /// with GPS of its own (position columns, a gnss-ins-sim directory's `gps-0.csv`) refuses
+    /// a second stream of fixes.
+    pub fn with_gps_file(mut self, path: &Path) -> Result<Self> {
+        if self.spec.map.gps.is_some() || !self.fixes.is_empty() {
+            bail!(
+                "{} has GPS of its own; --gps {} would be a second stream of fixes",
+                self.label,
+                path.display()
+            );
+        }
+        let time_scale = self
+            .spec
+            .map
+            .time
+            .as_ref()
+            .and_then(|t| t.unit)
+            .map_or(1.0, super::units::TimeUnit::seconds);
+        let file = super::gps_file::read(path, time_scale)?;
+        if file.lines_skipped > 0 {
+            self.queue.push_back(SourceItem::Note {
+                t_s: 0.0,
+                level: EventLevel::Warn,
+                text: format!(
+                    "{}: {} line(s) are neither a fix nor a comment and were left out",
+                    path.display(),
+                    file.lines_skipped
+                ),
+            });
+        }
+        self.summary.gps_lines_skipped += file.lines_skipped;
+        self.fixes = file.fixes.into();
+        Ok(self)
     }
 
     /// The import so far (complete once `next_item` has returned `Ok(None)`).
@@ -423,7 +474,15 @@ impl ImportSource {
             && self.last_position != Some(p)
         {
             self.last_position = Some(p);
-            self.gps(t_s, p);
+            self.gps(
+                t_s,
+                FileFix {
+                    device_t_s: t_s,
+                    position: Some(p),
+                    accuracy_m: None,
+                    nmea: Vec::new(),
+                },
+            );
         }
         self.last_t_s = t_s;
         self.queue.push_back(SourceItem::Sample {
@@ -436,24 +495,28 @@ impl ImportSource {
 
     /// Queue the separate GPS file's fixes up to this sample's device time.
     fn gps_from_file(&mut self, device_t_s: f64, t_s: f64) {
-        while let Some(&(fix_device_s, p)) = self.fixes.front()
-            && fix_device_s <= device_t_s
+        while self
+            .fixes
+            .front()
+            .is_some_and(|f| f.device_t_s <= device_t_s)
         {
-            self.fixes.pop_front();
+            let Some(fix) = self.fixes.pop_front() else {
+                break;
+            };
             // Between the previous sample and this one (fixes before the first sample at 0).
             let fix_t_s = self
                 .timeline
-                .sensor_time(fix_device_s)
+                .sensor_time(fix.device_t_s)
                 .unwrap_or(0.0)
                 .clamp(self.last_t_s, t_s);
-            self.gps(fix_t_s, p);
+            self.gps(fix_t_s, fix);
         }
     }
 
-    fn gps(&mut self, t_s: f64, p: Geodetic) {
+    fn gps(&mut self, t_s: f64, fix: FileFix) {
         // The one rule of every source (`geodesy::plausible`): a placeholder or impossible
         // position is a fix without a position, and never the origin.
-        let position_world_m = crate::geodesy::plausible(&p).then(|| {
+        let position_world_m = fix.position.filter(crate::geodesy::plausible).map(|p| {
             let origin = *self.gps_origin.get_or_insert(p);
             enu_about(&origin, &p)
         });
@@ -463,9 +526,9 @@ impl ImportSource {
         self.queue.push_back(SourceItem::Gps(Box::new(GpsFix {
             t_s,
             position_world_m,
-            accuracy_m: self.spec.map.gps_accuracy_m,
+            accuracy_m: fix.accuracy_m.unwrap_or(self.spec.map.gps_accuracy_m),
             satellites: 0,
-            nmea: Vec::new(),
+            nmea: fix.nmea,
         })));
         self.summary.gps_fixes += 1;
     }
@@ -892,6 +955,60 @@ pub(crate) mod tests {
         );
         assert!(last.contains("30 more line notes not shown"), "{last}");
         assert_eq!(n.last().unwrap().0, EventLevel::Warn);
+    }
+
+    #[test]
+    fn a_separate_gps_file_is_merged_in_by_time_with_its_sigmas() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut text = String::new();
+        for k in 0..300 {
+            text.push_str(&format!("{:.2},0,0,0,0,0,1\n", 100.0 + k as f64 * 0.01));
+        }
+        let log = write(&dir, "imu.csv", &text);
+        let gps = write(
+            &dir,
+            "gnss.txt",
+            "# t lat lon h s_lat s_lon s_h\n100.5 47.0 8.0 400 0.02 0.03 0.05\n\
+             101.5 47.00001 8.0 400 0.02 0.03 0.05\nnot a fix\n102.5 47.00002 8.0 400\n",
+        );
+        let spec = custom("time=1:s,gyro=2..4:deg/s,accel=5..7:g");
+        let mut src = ImportSource::open(&log, &spec)
+            .unwrap()
+            .with_gps_file(&gps)
+            .unwrap();
+        let items = drain(&mut src);
+        let fixes: Vec<&GpsFix> = items
+            .iter()
+            .filter_map(|i| match i {
+                SourceItem::Gps(f) => Some(f.as_ref()),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(fixes.len(), 3);
+        // On the IMU's own timeline (its first sample at 0 s), between the samples around it.
+        assert!((fixes[1].t_s - 1.5).abs() < 0.011, "{}", fixes[1].t_s);
+        assert_eq!(fixes[0].accuracy_m, 0.03);
+        assert_eq!(fixes[2].accuracy_m, spec.map.gps_accuracy_m);
+        let north = fixes[1].position_world_m.unwrap().y;
+        assert!((north - 1.11).abs() < 0.01, "{north} m north");
+        let summary = src.summary().to_string();
+        assert!(
+            summary.contains("3 GPS fixes") && summary.contains("1 GPS line(s) left out"),
+            "{summary}"
+        );
+        // A log with GPS columns of its own refuses a second stream.
+        let with_gps = write(
+            &dir,
+            "imu_gps.csv",
+            "0,0,0,0,0,0,1,47,8,400\n0.01,0,0,0,0,0,1,47,8,400\n",
+        );
+        let with_columns = custom("time=1:s,gyro=2..4:deg/s,accel=5..7:g,gps=8..10");
+        let e = ImportSource::open(&with_gps, &with_columns)
+            .unwrap()
+            .with_gps_file(&gps)
+            .err()
+            .unwrap();
+        assert!(format!("{e:#}").contains("has GPS of its own"), "{e:#}");
     }
 
     #[test]

@@ -16,6 +16,7 @@ use crate::output::EventLevel;
 pub mod file_source;
 pub mod frame;
 pub mod gnss_ins_sim;
+pub mod gps_file;
 pub mod lines;
 pub mod mapping;
 pub mod presets;

@@ -99,6 +99,8 @@ pub struct SimBoard {
     board: BoardSpec,
     /// The board description's name, for the run's description.
     board_name: String,
+    /// The GPS antenna in the body frame, m (the board description's).
+    gps_antenna_body_m: Vector3<f64>,
     errors: BoardErrors,
     analog: AnalogChain,
     thermal: ThermalModel,
@@ -127,6 +129,7 @@ impl SimBoard {
             .channels
             .map(|e| BiasWander::stationary(&e, 1.0 / config.rate_hz, &mut wander_rng));
         let board_name = description.name.clone();
+        let gps_antenna_body_m = description.gps_antenna_body_m;
         let board = description.spec;
         let schedule = config
             .scenario
@@ -153,6 +156,7 @@ impl SimBoard {
             gps: config.scenario.gps.clone().map(gps::GpsReceiver::new),
             board,
             board_name,
+            gps_antenna_body_m,
             errors,
             config,
             rng,
@@ -268,11 +272,14 @@ impl Source for SimBoard {
         if let Some(receiver) = &mut self.gps
             && receiver.next_time_s() <= t_next_s
         {
-            // The GPS sees the true motion of the board (its antenna is on it).
-            let truth = kinematics_at(&self.config.scenario, receiver.next_time_s(), 0.0).truth;
+            // The GPS sees the true motion of its antenna: the board's, moved by the lever
+            // arm, and its velocity by the turn of that arm (ω × l).
+            let k = kinematics_at(&self.config.scenario, receiver.next_time_s(), 0.0);
+            let q = k.truth.world_from_body;
+            let lever = &self.gps_antenna_body_m;
             let fix = receiver.epoch(
-                &truth.position_world_m,
-                &truth.velocity_world_m_s,
+                &(k.truth.position_world_m + q * lever),
+                &(k.truth.velocity_world_m_s + q * k.body_rate_rad_s.cross(lever)),
                 &mut self.rng,
             );
             return Ok(Some(SourceItem::Gps(Box::new(fix))));
