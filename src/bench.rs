@@ -228,6 +228,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         wall_s / baseline_s
     )?;
 
+    with_gps(args, duration_s, tmp.path())?;
+
     if !args.no_replay {
         replay(args, duration_s, wall_s, tmp.path())?;
     }
@@ -284,6 +286,42 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         "  filter's cost      {:10.3} µs per record  (both modes ×{:.2} the levelling alone)",
         (both_s - lev_s) / n * 1e6,
         both_s / lev_s
+    )?;
+    Ok(())
+}
+
+/// GPS noise and rate of the bench's receiver: the GPS issue's drive (1 Hz, 3 m).
+const BENCH_GPS: &str = "\n[gps]\nrate_hz = 1.0\nnoise_m = 3.0\n";
+
+/// The same hour with a 1 Hz GPS on the board (the `demo` scenario with a `[gps]` table, in a
+/// scratch scenario file): both modes with the filter using every fix, and the levelling alone
+/// on the same records, in this bench run (the GPS issue's "at most 1.5×").
+fn with_gps(args: &BenchArgs, duration_s: f64, dir: &std::path::Path) -> Result<()> {
+    let demo = crate::source::sim::scenario_file::builtin_text("demo")
+        .context("the built-in demo scenario")?;
+    let scenario = dir.join("demo-gps.toml");
+    std::fs::write(&scenario, format!("{demo}{BENCH_GPS}"))
+        .with_context(|| format!("writing {}", scenario.display()))?;
+    let mut times = [0.0; 2];
+    for (k, filter) in [crate::cli::OnOff::On, crate::cli::OnOff::Off]
+        .into_iter()
+        .enumerate()
+    {
+        let path = dir.join(format!("bench-gps-{k}.rrd"));
+        let target = crate::viz::sink::resolve(&crate::viz::sink::SinkRequest::Save(path.clone()))?;
+        let mut run = run_args(args.rate, duration_s, path);
+        run.sim.scenario = scenario.display().to_string();
+        run.nav.filter = filter;
+        let started = Instant::now();
+        app::run(&run, target, &Shutdown::default(), false)?;
+        times[k] = started.elapsed().as_secs_f64();
+    }
+    outln!("with a 1 Hz GPS (3 m) on the board, the same hour:")?;
+    outln!(
+        "  both modes, GPS/INS {:8.2} s   levelling alone {:.2} s   (×{:.2} of it)",
+        times[0],
+        times[1],
+        times[0] / times[1]
     )?;
     Ok(())
 }

@@ -116,6 +116,33 @@ pub struct GpsFix {
     pub satellites: u32,
     /// The sentences as received (GGA, RMC), checksums included.
     pub nmea: Vec<String>,
+    /// Latitude, longitude and height of a fix that came without NMEA (an imported log's
+    /// columns or GPS file); see [`GpsFix::geodetic_position`].
+    pub geodetic: Option<crate::geodesy::Geodetic>,
+}
+
+impl GpsFix {
+    /// Where the fix is on the WGS-84 ellipsoid: the source's own latitude and longitude, else
+    /// its GGA sentence's (height above the ellipsoid: GGA's altitude plus its geoid
+    /// separation); None without a position.
+    pub fn geodetic_position(&self) -> Option<crate::geodesy::Geodetic> {
+        self.position_world_m?;
+        if let Some(g) = self.geodetic {
+            return Some(g);
+        }
+        self.nmea
+            .iter()
+            .find_map(|line| match crate::nmea::parse::parse_sentence(line) {
+                Ok(crate::nmea::parse::NmeaSentence::Gga(gga)) if gga.quality > 0 => {
+                    gga.position.map(|p| crate::geodesy::Geodetic {
+                        lat_deg: p.lat_deg,
+                        lon_deg: p.lon_deg,
+                        alt_m: gga.alt_m.unwrap_or(0.0) + gga.geoid_separation_m.unwrap_or(0.0),
+                    })
+                }
+                _ => None,
+            })
+    }
 }
 
 /// Anything an acquisition thread delivers, in sensor-time order.
@@ -155,4 +182,41 @@ impl RawChannels {
         temperature: true,
         magnetometer: false,
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geodesy::Geodetic;
+
+    #[test]
+    fn a_fix_is_placed_on_the_ellipsoid_by_its_own_position_or_its_gga() {
+        let gga = crate::nmea::sentence(
+            "GPGGA,120000.00,4723.0000,N,00832.0000,E,1,08,0.9,400.0,M,48.0,M,,",
+        );
+        let mut fix = GpsFix {
+            t_s: 1.0,
+            position_world_m: Some(Vector3::zeros()),
+            accuracy_m: 2.0,
+            satellites: 8,
+            nmea: vec![gga],
+            geodetic: None,
+        };
+        let g = fix.geodetic_position().unwrap();
+        assert!((g.lat_deg - (47.0 + 23.0 / 60.0)).abs() < 1e-9);
+        assert!(
+            (g.alt_m - 448.0).abs() < 1e-9,
+            "GGA altitude plus geoid separation"
+        );
+        let own = Geodetic {
+            lat_deg: 10.0,
+            lon_deg: 20.0,
+            alt_m: 5.0,
+        };
+        fix.geodetic = Some(own);
+        assert_eq!(fix.geodetic_position(), Some(own));
+        // Without a position there is nowhere to put it.
+        fix.position_world_m = None;
+        assert_eq!(fix.geodetic_position(), None);
+    }
 }

@@ -1406,3 +1406,36 @@ fn the_main_job_runs_the_filter_beside_the_levelling_and_logs_its_diagnostics() 
     let events = rec.entity(paths::EVENTS).texts.join("\n");
     assert!(events.contains("filter: started, tilted"), "{events}");
 }
+
+#[test]
+fn a_drive_with_gps_draws_its_fixes_and_the_filter_on_the_map_and_follows_the_board() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = run(
+        &[
+            "--scenario",
+            "drive",
+            "--rate",
+            "100",
+            "--duration",
+            "60",
+            "--save",
+            "drive.rrd",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let rec = decode(&dir.path().join("drive.rrd"));
+    // One GeoPoints row per fix from the first (about 1 Hz over the minute).
+    let fixes = rec.entity(paths::MAP_GPS).rows;
+    assert!((55..=62).contains(&fixes), "{fixes} fixes on the map");
+    // The trails on the map: the fixes' and the filter's, as segments and a head.
+    for prefix in [paths::MAP_PATH_GPS, paths::MAP_PATH_FILTER] {
+        assert!(
+            rec.entities.keys().any(|k| k.starts_with(prefix)),
+            "no {prefix}"
+        );
+    }
+    // The follow view's origin moves with the board, the 1σ ellipse with it.
+    assert!(rec.entity(paths::FOLLOW).rows > 1000);
+    assert!(rec.entity(paths::POSITION_SIGMA).rows > 1000);
+}

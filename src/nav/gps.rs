@@ -255,6 +255,7 @@ mod tests {
             accuracy_m,
             satellites: 8,
             nmea,
+            geodetic: None,
         }
     }
 

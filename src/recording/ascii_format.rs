@@ -298,6 +298,7 @@ pub(super) fn parse_line(line: &str, kind: ReadingKind) -> Result<Line, String> 
                 satellites,
                 // The sentences are counted as they come; a garbage count allocates nothing.
                 nmea: Vec::with_capacity(usize::from(count).min(8)),
+                geodetic: None,
             };
             Ok(Line::GpsHead(fix, usize::from(count)))
         }

@@ -339,6 +339,7 @@ pub(super) fn decode_item(
                 accuracy_m,
                 satellites,
                 nmea,
+                geodetic: None,
             })))
         }
         TAG_NOTE if tag == TAG_NOTE => {

@@ -139,6 +139,7 @@ fn items_from(w: &mut Words<'_>, header: &RecordingHeader, count: usize) -> Vec<
                 accuracy_m: w.value(),
                 satellites: w.word() as u32,
                 nmea: (0..w.below(3)).map(|_| w.text()).collect(),
+                geodetic: None,
             })),
             2 => SourceItem::Note {
                 t_s: w.finite(),

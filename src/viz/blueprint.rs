@@ -7,8 +7,8 @@ use crate::nav::ModeId;
 use crate::sample::RawChannels;
 use rerun::blueprint::components::{PanelState, PlayState};
 use rerun::blueprint::{
-    Blueprint, BlueprintPanel, Horizontal, SelectionPanel, Spatial2DView, Spatial3DView, Tabs,
-    TextLogView, TimePanel, TimeSeriesView, Vertical,
+    Blueprint, BlueprintPanel, Horizontal, MapView, SelectionPanel, Spatial2DView, Spatial3DView,
+    Tabs, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
 
 /// `truth`: whether the source knows the true state (a simulation): then the plots compare
@@ -41,6 +41,11 @@ pub fn default_blueprint(channels: RawChannels, truth: bool, modes: &[ModeId]) -
                 .into(),
             Spatial3DView::new("Trajectory (world ENU, m)")
                 .with_origin(paths::WORLD)
+                .into(),
+            // Where fixes carry latitude and longitude: the fixes and the filter on a map
+            // (OpenStreetMap tiles, when the viewer is online).
+            MapView::new("Map (GPS, filter)")
+                .with_origin(paths::MAP)
                 .into(),
         ])
         .into(),

@@ -45,13 +45,23 @@ impl Default for LoggerSettings {
     }
 }
 
+/// Where a path is drawn: in the 3D world (ENU, m) or on the map (latitude, longitude °).
+#[derive(Clone, Copy)]
+enum PathSpace {
+    World,
+    Map,
+}
+
 /// A path cut into finished segments plus a growing head.
 struct PathLog {
     entity: String,
     rgba: u32,
+    space: PathSpace,
     /// Re-log the head every this many points (None: about twice a second of display frames).
     head_every: Option<usize>,
-    segment: Vec<[f32; 3]>,
+    /// World points (east, north, up) or map points (latitude, longitude, unused); f64: a
+    /// latitude in f32 would be 0.4 m coarse.
+    segment: Vec<[f64; 3]>,
     segment_start_s: f64,
     next_id: u32,
 }
@@ -61,6 +71,7 @@ impl PathLog {
         Self {
             entity: entity.into(),
             rgba,
+            space: PathSpace::World,
             head_every,
             segment: Vec::new(),
             segment_start_s: 0.0,
@@ -68,10 +79,33 @@ impl PathLog {
         }
     }
 
-    fn strip(&self) -> rerun::LineStrips3D {
-        rerun::LineStrips3D::new([self.segment.clone()])
-            .with_colors([self.rgba])
-            .with_radii([rerun::Radius::new_ui_points(1.5)])
+    /// A path on the map (points are latitude, longitude).
+    fn on_map(entity: impl Into<String>, rgba: u32, head_every: Option<usize>) -> Self {
+        Self {
+            space: PathSpace::Map,
+            ..Self::new(entity, rgba, head_every)
+        }
+    }
+
+    fn log_strip(&self, rec: &RecordingStream, entity: String) -> Result<()> {
+        match self.space {
+            PathSpace::World => rec.log(
+                entity,
+                &rerun::LineStrips3D::new([self
+                    .segment
+                    .iter()
+                    .map(|p| [p[0] as f32, p[1] as f32, p[2] as f32])])
+                .with_colors([self.rgba])
+                .with_radii([rerun::Radius::new_ui_points(1.5)]),
+            )?,
+            PathSpace::Map => rec.log(
+                entity,
+                &rerun::GeoLineStrings::from_lat_lon([self.segment.iter().map(|p| [p[0], p[1]])])
+                    .with_colors([self.rgba])
+                    .with_radii([rerun::Radius::new_ui_points(2.0)]),
+            )?,
+        }
+        Ok(())
     }
 
     /// Add a point at a display frame (the caller has set the time cursor).
@@ -79,7 +113,7 @@ impl PathLog {
         &mut self,
         rec: &RecordingStream,
         t_s: f64,
-        p: [f32; 3],
+        p: [f64; 3],
         settings: &LoggerSettings,
     ) -> Result<()> {
         if self.segment.is_empty() {
@@ -87,10 +121,7 @@ impl PathLog {
         }
         self.segment.push(p);
         if t_s - self.segment_start_s >= settings.path_segment_s {
-            rec.log(
-                format!("{}/seg{:05}", self.entity, self.next_id),
-                &self.strip(),
-            )?;
+            self.log_strip(rec, format!("{}/seg{:05}", self.entity, self.next_id))?;
             self.next_id += 1;
             // The next segment starts where this one ended, so the path stays connected.
             self.segment = vec![p];
@@ -101,14 +132,14 @@ impl PathLog {
             .head_every
             .unwrap_or_else(|| (settings.display_hz * 0.5).max(1.0) as usize);
         if every == 1 || self.segment.len() % every == 1 {
-            rec.log(format!("{}/head", self.entity), &self.strip())?;
+            self.log_strip(rec, format!("{}/head", self.entity))?;
         }
         Ok(())
     }
 
     fn finish(&mut self, rec: &RecordingStream) -> Result<()> {
         if self.segment.len() > 1 {
-            rec.log(format!("{}/head", self.entity), &self.strip())?;
+            self.log_strip(rec, format!("{}/head", self.entity))?;
         }
         Ok(())
     }
@@ -145,6 +176,13 @@ pub struct RerunLogger {
     mode_paths: Vec<(ModeId, PathLog)>,
     path_true: PathLog,
     path_gps: PathLog,
+    /// The map: the fixes' trail and the filter's path, in latitude and longitude.
+    map_gps: PathLog,
+    map_filter: PathLog,
+    /// The last fix with a latitude and longitude, and its world position: the filter's
+    /// position is put on the map by its offset from it (a local tangent plane a few metres
+    /// across, so the source's own ENU origin never matters).
+    last_geo_fix: Option<(crate::geodesy::Geodetic, Vector3<f64>)>,
     /// Whether the last GPS epoch had a fix (to log losing and regaining it).
     gps_valid: Option<bool>,
     /// Position of the truth at Initialize: the navigation's origin in the truth's frame.
@@ -341,6 +379,9 @@ impl RerunLogger {
                 .collect(),
             path_true: PathLog::new(paths::PATH_TRUE, TRUE_RGBA, None),
             path_gps: PathLog::new(paths::PATH_GPS, GPS_RGBA, Some(1)),
+            map_gps: PathLog::on_map(paths::MAP_PATH_GPS, GPS_RGBA, Some(1)),
+            map_filter: PathLog::on_map(paths::MAP_PATH_FILTER, mode_rgba(ModeId::Filter), None),
+            last_geo_fix: None,
             gps_valid: None,
             truth_origin_m: None,
             last_t_s: 0.0,
@@ -474,12 +515,25 @@ impl RerunLogger {
             self.rec.set_duration_secs(paths::TIMELINE, t_s);
             for (mode, path) in &mut self.mode_paths {
                 if let Some(sol) = s.solution(*mode) {
-                    path.push(&self.rec, t_s, f32x3(&sol.position_world_m), &self.settings)?;
+                    path.push(&self.rec, t_s, sol.position_world_m.into(), &self.settings)?;
                 }
+            }
+            // The filter is in the GPS's world once a fix has come: on the map, at its offset
+            // from the last fix.
+            if let (Some((geo, fix_world_m)), Some(sol)) =
+                (self.last_geo_fix, s.solution(ModeId::Filter))
+            {
+                let g = crate::geodesy::geodetic_at(&geo, &(sol.position_world_m - fix_world_m));
+                self.map_filter.push(
+                    &self.rec,
+                    t_s,
+                    [g.lat_deg, g.lon_deg, 0.0],
+                    &self.settings,
+                )?;
             }
             if let Some(tp) = truth_position {
                 self.path_true
-                    .push(&self.rec, t_s, f32x3(&tp), &self.settings)?;
+                    .push(&self.rec, t_s, tp.into(), &self.settings)?;
             }
         }
 
@@ -594,9 +648,27 @@ impl RerunLogger {
                         .with_labels([format!("GPS ±{:.1} m", fix.accuracy_m)]),
                 )?;
                 self.path_gps
-                    .push(&self.rec, fix.t_s, f32x3(&p), &self.settings)?;
+                    .push(&self.rec, fix.t_s, p.into(), &self.settings)?;
             }
             None => self.rec.log(paths::GPS_FIX, &rerun::Clear::flat())?,
+        }
+        match (fix.geodetic_position(), fix.position_world_m) {
+            (Some(g), Some(p)) => {
+                self.last_geo_fix = Some((g, p));
+                self.rec.log(
+                    paths::MAP_GPS,
+                    &rerun::GeoPoints::from_lat_lon([[g.lat_deg, g.lon_deg]])
+                        .with_colors([GPS_RGBA])
+                        .with_radii([rerun::Radius::new_ui_points(5.0)]),
+                )?;
+                self.map_gps.push(
+                    &self.rec,
+                    fix.t_s,
+                    [g.lat_deg, g.lon_deg, 0.0],
+                    &self.settings,
+                )?;
+            }
+            _ => self.rec.log(paths::MAP_GPS, &rerun::Clear::flat())?,
         }
         Ok(())
     }
@@ -623,6 +695,8 @@ impl RerunLogger {
         }
         self.path_true.finish(&self.rec)?;
         self.path_gps.finish(&self.rec)?;
+        self.map_gps.finish(&self.rec)?;
+        self.map_filter.finish(&self.rec)?;
         self.rec.flush_blocking()?;
         Ok(())
     }

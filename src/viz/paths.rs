@@ -46,6 +46,11 @@ pub const PATH_TRUE: &str = "world/path/true";
 pub const PATH_GPS: &str = "world/path/gps";
 pub const GPS_FIX: &str = "world/gps";
 pub const GPS_NMEA: &str = "gps/nmea";
+/// The map view (latitude, longitude): the current fix, the fixes' trail, the filter's path.
+pub const MAP: &str = "map";
+pub const MAP_GPS: &str = "map/gps";
+pub const MAP_PATH_GPS: &str = "map/path/gps";
+pub const MAP_PATH_FILTER: &str = "map/path/filter";
 
 pub const RAW_TICKS: &str = "raw/ticks";
 pub const RAW_ACCEL: &str = "raw/accel_m_s2";

@@ -1392,6 +1392,7 @@ mod tests {
             accuracy_m: 2.0,
             satellites: 8,
             nmea: Vec::new(),
+            geodetic: None,
         }
     }
 

@@ -266,6 +266,7 @@ fn awkward_ticks_items() -> Vec<SourceItem> {
             String::new(),
             "odd \\ sentence\r\n with breaks\u{0} and é".to_owned(),
         ],
+        geodetic: None,
     })));
     items.push(SourceItem::Gps(Box::new(GpsFix {
         t_s: 2.5,
@@ -273,6 +274,7 @@ fn awkward_ticks_items() -> Vec<SourceItem> {
         accuracy_m: 99.0,
         satellites: 0,
         nmea: Vec::new(),
+        geodetic: None,
     })));
     for (level, text) in [
         (EventLevel::Warn, ""),

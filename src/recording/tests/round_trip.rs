@@ -118,6 +118,7 @@ fn the_ascii_form_reads_as_documented() {
             accuracy_m: 2.5,
             satellites: 4,
             nmea: vec!["$GPGGA,,,,,,0,04,,,,,,,*66".to_owned()],
+            geodetic: None,
         })),
         SourceItem::Note {
             t_s: 1.0,

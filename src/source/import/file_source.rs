@@ -516,7 +516,8 @@ impl ImportSource {
     fn gps(&mut self, t_s: f64, fix: FileFix) {
         // The one rule of every source (`geodesy::plausible`): a placeholder or impossible
         // position is a fix without a position, and never the origin.
-        let position_world_m = fix.position.filter(crate::geodesy::plausible).map(|p| {
+        let geodetic = fix.position.filter(crate::geodesy::plausible);
+        let position_world_m = geodetic.map(|p| {
             let origin = *self.gps_origin.get_or_insert(p);
             enu_about(&origin, &p)
         });
@@ -529,6 +530,7 @@ impl ImportSource {
             accuracy_m: fix.accuracy_m.unwrap_or(self.spec.map.gps_accuracy_m),
             satellites: 0,
             nmea: fix.nmea,
+            geodetic,
         })));
         self.summary.gps_fixes += 1;
     }

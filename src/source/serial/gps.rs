@@ -312,6 +312,7 @@ impl NmeaFixBuilder {
             accuracy_m: gga.hdop.map_or(f64::INFINITY, |h| h * UERE_M),
             satellites: gga.satellites.unwrap_or(0),
             nmea: epoch.nmea,
+            geodetic: None,
         })
     }
 }
@@ -339,6 +340,7 @@ impl ColumnFixes {
             accuracy_m: f64::INFINITY,
             satellites: 0,
             nmea: Vec::new(),
+            geodetic: valid.then_some(p),
         })
     }
 }

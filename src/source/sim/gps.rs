@@ -139,6 +139,7 @@ impl GpsReceiver {
             accuracy_m: self.settings.noise_m,
             satellites: fields.satellites,
             nmea,
+            geodetic: None,
         }
     }
 }
