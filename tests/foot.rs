@@ -2,9 +2,9 @@
 //! (108.8 m round a rectangle, one side jogged) on its consumer IMU, over a few seeds, holding
 //! the bars the `accuracy` report measures over 20 (README, "Foot-mounted"): with the board
 //! calibrated, the final error stays within 0.3 % of the distance walked; on the datasheet's
-//! board it misses (the part's sensitivity and cross-axis tolerances turn the heading in every
-//! turn) and is held at today's level, and the stance updates must beat the filter without
-//! them many times over.
+//! board it misses (0.45 %: the part's sensitivity and cross-axis tolerances turn the heading
+//! in every turn) and is held at today's level, and the stance updates must beat the filter
+//! without them many times over.
 
 use lowcost_ins::accuracy::walk;
 use std::sync::Arc;
@@ -38,7 +38,7 @@ fn the_stance_updates_bound_the_datasheet_boards_walk() {
     let with = percent(&walk::over_seeds(&board, &SEEDS, true).unwrap());
     let without = percent(&walk::over_seeds(&board, &SEEDS, false).unwrap());
     let (w, wo) = (worst(&with), worst(&without));
-    assert!(w <= 2.5, "with stance updates {w:.2} % (today ≤ 2 %)");
+    assert!(w <= 0.7, "with stance updates {w:.2} % (today ≤ 0.5 %)");
     let best_without = without.iter().copied().fold(f64::INFINITY, f64::min);
     assert!(
         best_without > 2.0 * w,

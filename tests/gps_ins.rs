@@ -24,7 +24,7 @@ fn the_drive_with_gps_holds_its_position_below_the_gps_noise() {
     assert!(pos <= 1.5, "position RMS {pos:.2} m");
     assert!(lev > 20.0 * pos, "the levelling, without GPS: {lev:.1} m");
     assert!(heading <= 1.2, "heading RMS {heading:.2}°");
-    assert!(tilt <= 0.55, "tilt RMS {tilt:.2}° (today 0.44°)");
+    assert!(tilt <= 0.55, "tilt RMS {tilt:.2}° (today 0.43°)");
 }
 
 #[test]
@@ -36,7 +36,7 @@ fn an_outage_is_bridged_for_ten_seconds() {
     assert!(after_10 <= 10.0, "after 10 s: {after_10:.1} m");
     assert!(
         after_30 <= 60.0,
-        "after 30 s: {after_30:.1} m (today ≈ 45 m)"
+        "after 30 s: {after_30:.1} m (today ≈ 46 m)"
     );
 }
 

@@ -641,6 +641,14 @@ impl Filter {
         for k in 0..3 {
             self.p[(ATT + k, ATT + k)] += scale_var;
         }
+        // The accelerometers' scale and cross-axis errors, the same way in the velocity change
+        // (the epoch's mean acceleration, gravity removed, over its interval).
+        let dv_m_s =
+            ((e.specific_force_world / n + strapdown::gravity_world_m_s2()) * e.dt_s).norm();
+        let accel_scale_var = self.settings.accel_scale_sigma.powi(2) * dv_m_s * 1.0;
+        for k in 0..3 {
+            self.p[(VEL + k, VEL + k)] += accel_scale_var;
+        }
 
         // The GPS records are the fixes' (kept until the next); the others are this epoch's.
         let mut aids = AidKind::ALL.map(|k| {

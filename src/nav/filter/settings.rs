@@ -155,6 +155,12 @@ pub struct FilterSettings {
     /// correlation: variance σ²·|Δθ|·1 rad per interval, which over a turn of 1 rad gives
     /// the (σ·Δθ)² of a constant error.
     pub gyro_scale_sigma: f64,
+    /// Accelerometer scale-factor and cross-axis uncertainty, fraction: the velocity error an
+    /// acceleration leaves (ε·Δv). Like the gyros' term, a random walk in the velocity change
+    /// with a 1 m/s correlation: variance ε²·|Δv|·1 m/s per epoch, so a change of 1 m/s leaves
+    /// the (ε·Δv)² of a constant error. Without it the covariance knew nothing of what a
+    /// foot's strides (±4 m/s each) or a car's turns leave in the velocity.
+    pub accel_scale_sigma: f64,
     /// Whether a sample's rate is the mean over the interval ending at it (digital IMUs) rather
     /// than the rate at its instant (the seed's analog gyros, sampled by the DAQ).
     pub rate_is_interval_mean: bool,
@@ -216,6 +222,16 @@ impl FilterSettings {
                     .max(p.sensitivity_error_range.1.abs())
                     + p.nonlinearity
             }),
+            // Sensitivity error, nonlinearity, and the tilt of the sensitive axes (die and board
+            // mounting: a cross-axis sensitivity of tan(angle)).
+            accel_scale_sigma: worst(a, &|p| {
+                p.sensitivity_error_range
+                    .0
+                    .abs()
+                    .max(p.sensitivity_error_range.1.abs())
+                    + p.nonlinearity
+                    + (p.misalignment_rad + board.board_misalignment_rad).tan()
+            }),
             rate_is_interval_mean: false,
             gyro_full_scale_rad_s: Some(worst(g, &|p| p.full_scale_si.unwrap_or(f64::INFINITY)))
                 .filter(|v| v.is_finite()),
@@ -268,6 +284,8 @@ impl FilterSettings {
             // Consumer gyros: ±1–3 % sensitivity tolerance after factory trim (the datasheets
             // above); 2 %.
             gyro_scale_sigma: 0.02,
+            // Consumer accelerometers: ±1–3 % sensitivity and ±1–2 % cross-axis; 2 %.
+            accel_scale_sigma: 0.02,
             // Digital MEMS IMUs (the logs and serial devices this is for) output each sample
             // after a decimation filter: the mean rate over the output interval.
             rate_is_interval_mean: true,
