@@ -167,6 +167,9 @@ fn import_speed(dir: &std::path::Path) -> Result<()> {
 }
 
 pub fn run(args: &BenchArgs) -> Result<()> {
+    if let Some(hours) = args.soak {
+        return crate::soak::run(hours, args.rate);
+    }
     let duration_s = args.hours * 3600.0;
     let tmp = tempfile::tempdir().context("creating a temporary directory")?;
     let path = args

@@ -544,6 +544,11 @@ pub struct BenchArgs {
     /// Skip the replay part (record the hour to a raw recording, replay it to a .rrd).
     #[arg(long)]
     pub no_replay: bool,
+    /// Instead of the timings: the long-run check — the car drive's loop with its 1 Hz GPS for
+    /// this many hours at --rate, navigated in memory, its error, σ, non-finite values and
+    /// memory printed every hour (e.g. 24).
+    #[arg(long, value_name = "HOURS", value_parser = parse_hours, allow_negative_numbers = true)]
+    pub soak: Option<f64>,
 }
 
 /// Refuse an output (`output` names it for the message) on one of the files a run reads: it

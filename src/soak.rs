@@ -1,0 +1,168 @@
+//! `bench --soak HOURS`: the long-run robustness check of the GPS/INS (issue 11, item 9). The
+//! built-in car `drive` — a closed loop round the block with its 1 Hz GPS — driven lap after
+//! lap for HOURS at the bench's rate, through the navigator in memory (no Rerun: a 24 h .rrd
+//! would be gigabytes of what the ordinary bench already measures). Every hour it prints the
+//! filter's horizontal error against the truth, its 1σ, the largest error so far, the count of
+//! non-finite values the solution ever held, and the process's resident memory, so that a
+//! drift, a covariance running away or memory growing with the run shows as a trend.
+
+use crate::board::BoardDescription;
+use crate::nav::filter::FilterSettings;
+use crate::nav::{Fed, ModeId, NavSettings, Navigator};
+use crate::sample::{Command, SourceItem};
+use crate::source::Source;
+use crate::source::sim::errors::ErrorSwitches;
+use crate::source::sim::scenario::Scenario;
+use crate::source::sim::{DEFAULT_POWERED_BEFORE_S, SimBoard, SimConfig};
+use anyhow::{Context, Result, bail};
+use std::time::Instant;
+
+/// Resident memory of this process now, MB (`VmRSS`; None off Linux).
+fn rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+/// The `drive` scenario with its loop (everything after Initialize) repeated to fill `hours`:
+/// the loop ends where and as it starts (at the origin, heading 000°, parked), so the laps
+/// join without a jump. Their commands are dropped: one Null and Initialize at the start.
+pub fn looped_drive(hours: f64) -> Result<Scenario> {
+    let drive = Scenario::builtin("drive").context("the built-in drive scenario")?;
+    let Some(init) = drive
+        .segments
+        .iter()
+        .position(|s| s.commands.contains(&Command::Initialize))
+    else {
+        bail!("the drive scenario has no Initialize");
+    };
+    let lap: Vec<_> = drive.segments[init + 1..]
+        .iter()
+        .cloned()
+        .map(|mut s| {
+            s.commands.clear();
+            s
+        })
+        .collect();
+    let lap_s: f64 = lap.iter().map(|s| s.duration_s).sum();
+    let laps = (hours * 3600.0 / lap_s).ceil().max(1.0) as usize;
+    let mut segments = drive.segments[..=init].to_vec();
+    for _ in 0..laps {
+        segments.extend(lap.iter().cloned());
+    }
+    let mut looped = Scenario::new(
+        "drive-soak".into(),
+        format!("{laps} laps of {lap_s:.0} s"),
+        segments,
+    );
+    looped.gps = drive.gps.clone();
+    looped.environment = drive.environment;
+    Ok(looped)
+}
+
+/// Run the soak and print its hourly lines.
+pub fn run(hours: f64, rate_hz: f64) -> Result<()> {
+    let board = BoardDescription::seed();
+    let scenario = looped_drive(hours)?;
+    let duration_s = hours * 3600.0;
+    outln!(
+        "soak: {hours} h of the drive's loop ({}) at {rate_hz} Hz with its 1 Hz GPS, navigated in memory",
+        scenario.description
+    )?;
+    let mut source = SimBoard::new(
+        board.clone(),
+        SimConfig {
+            scenario,
+            rate_hz,
+            duration_s,
+            seed: 1,
+            powered_before_s: DEFAULT_POWERED_BEFORE_S,
+            errors: ErrorSwitches::default(),
+            feedback: true,
+        },
+    );
+    let mut nav = Navigator::new(
+        board.spec.clone(),
+        NavSettings {
+            filter: Some(FilterSettings::from_board(&board)),
+            cockpit: ModeId::Filter,
+            ..NavSettings::default()
+        },
+    );
+    outln!("  hour   error (m)   1σ (m)   worst so far (m)   non-finite   memory (MB)   wall (s)")?;
+    let started = Instant::now();
+    let mut events = Vec::new();
+    let (mut worst_m, mut non_finite) = (0.0f64, 0u64);
+    let mut next_report_s = 3600.0f64.min(duration_s);
+    while let Some(item) = source.next_item()? {
+        let fed = nav.feed(&item, &mut events);
+        events.clear();
+        let (Fed::State(state), SourceItem::Sample { reading, truth }) = (fed, &item) else {
+            continue;
+        };
+        let Some(sol) = state.solution(ModeId::Filter) else {
+            continue;
+        };
+        let finite = sol.position_world_m.iter().all(|v| v.is_finite())
+            && sol.world_from_body.coords.iter().all(|v| v.is_finite())
+            && sol
+                .sigma
+                .is_some_and(|s| s.position_world_m.iter().all(|v| v.is_finite()));
+        if !finite {
+            non_finite += 1;
+        }
+        let Some(truth) = truth else { continue };
+        let error_m = (sol.position_world_m - truth.position_world_m).xy().norm();
+        // The first seconds until the first fix set the position do not count.
+        if reading.t_s() > 30.0 {
+            worst_m = worst_m.max(error_m);
+        }
+        // A sample and a half early: the last record of an hour-long run is one sample short
+        // of the hour.
+        if reading.t_s() + 1.5 / rate_hz >= next_report_s {
+            let sigma_m = sol
+                .sigma
+                .map_or(f64::NAN, |s| s.position_world_m.xy().norm());
+            outln!(
+                "  {:>4.0}   {error_m:>9.2}   {sigma_m:>6.2}   {worst_m:>16.2}   {non_finite:>10}   {:>11.1}   {:>8.1}",
+                reading.t_s() / 3600.0,
+                rss_mb().unwrap_or(f64::NAN),
+                started.elapsed().as_secs_f64()
+            )?;
+            next_report_s += 3600.0;
+        }
+    }
+    if non_finite > 0 {
+        bail!("the solution held non-finite values in {non_finite} records");
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_looped_drive_joins_its_laps_without_a_jump() {
+        let s = looped_drive(0.2).unwrap();
+        assert!(s.duration_s() >= 720.0);
+        // One Null and one Initialize, at the start.
+        let inits = s
+            .schedule()
+            .iter()
+            .filter(|(_, c)| *c == Command::Initialize)
+            .count();
+        assert_eq!(inits, 1);
+        let mut t = 0.0;
+        for seg in &s.segments {
+            t += seg.duration_s;
+            let (a, b) = (s.pose_at(t - 1e-6), s.pose_at(t + 1e-6));
+            assert!(
+                (a.position_world_m - b.position_world_m).norm() < 1e-3,
+                "a jump at {t} s ({})",
+                seg.label
+            );
+        }
+    }
+}
