@@ -8,12 +8,10 @@
 
 use crate::board::BoardDescription;
 use crate::nav::filter::FilterSettings;
-use crate::nav::{Fed, ModeId, NavSettings, Navigator};
+use crate::nav::{Fed, ModeId};
 use crate::sample::{Command, SourceItem};
 use crate::source::Source;
-use crate::source::sim::errors::ErrorSwitches;
 use crate::source::sim::scenario::Scenario;
-use crate::source::sim::{DEFAULT_POWERED_BEFORE_S, SimBoard, SimConfig};
 use anyhow::{Context, Result, bail};
 use std::time::Instant;
 
@@ -70,26 +68,10 @@ pub fn run(hours: f64, rate_hz: f64) -> Result<()> {
         "soak: {hours} h of the drive's loop ({}) at {rate_hz} Hz with its 1 Hz GPS, navigated in memory",
         scenario.description
     )?;
-    let mut source = SimBoard::new(
-        board.clone(),
-        SimConfig {
-            scenario,
-            rate_hz,
-            duration_s,
-            seed: 1,
-            powered_before_s: DEFAULT_POWERED_BEFORE_S,
-            errors: ErrorSwitches::default(),
-            feedback: true,
-        },
-    );
-    let mut nav = Navigator::new(
-        board.spec.clone(),
-        NavSettings {
-            filter: Some(FilterSettings::from_board(&board)),
-            cockpit: ModeId::Filter,
-            ..NavSettings::default()
-        },
-    );
+    let board = std::sync::Arc::new(board);
+    let filter = FilterSettings::from_board(&board);
+    let (mut nav, mut source) =
+        crate::accuracy::simulated_at(&board, scenario, 1, filter, rate_hz, duration_s);
     outln!("  hour   error (m)   1σ (m)   worst so far (m)   non-finite   memory (MB)   wall (s)")?;
     let started = Instant::now();
     let mut events = Vec::new();

@@ -66,18 +66,30 @@ pub fn simulated(
     seed: u64,
     filter: FilterSettings,
 ) -> (Navigator, SimBoard) {
+    let duration_s = scenario.duration_s();
+    simulated_at(board, scenario, seed, filter, RATE_HZ, duration_s)
+}
+
+/// The same at any rate and length (the soak's day at 500 Hz).
+pub fn simulated_at(
+    board: &Arc<BoardDescription>,
+    scenario: Scenario,
+    seed: u64,
+    filter: FilterSettings,
+    rate_hz: f64,
+    duration_s: f64,
+) -> (Navigator, SimBoard) {
     let settings = NavSettings {
         filter: Some(filter),
         cockpit: ModeId::Filter,
         ..NavSettings::default()
     };
     let nav = Navigator::new(board.spec.clone(), settings);
-    let duration_s = scenario.duration_s();
     let source = SimBoard::new(
         (**board).clone(),
         SimConfig {
             scenario,
-            rate_hz: RATE_HZ,
+            rate_hz,
             duration_s,
             seed,
             powered_before_s: DEFAULT_POWERED_BEFORE_S,
