@@ -89,15 +89,21 @@ fn describe_filter_event(e: &crate::nav::filter::FilterEvent) -> (EventLevel, St
             tilt_deg,
             gyro_noise_deg_s_rt_hz,
             accel_noise_ug_rt_hz,
+            stance,
         } => (
             EventLevel::Info,
             format!(
                 "filter: started, tilted {tilt_deg:.2}° from level (from the accelerometers), heading {}; \
-                 noise gyro {gyro_noise_deg_s_rt_hz:.4} °/s/√Hz, accelerometer {accel_noise_ug_rt_hz:.0} µg/√Hz",
+                 noise gyro {gyro_noise_deg_s_rt_hz:.4} °/s/√Hz, accelerometer {accel_noise_ug_rt_hz:.0} µg/√Hz{}",
                 if *heading_from_mag {
                     "from the magnetometer (magnetic north)"
                 } else {
                     "declared: the long axis is north"
+                },
+                if *stance {
+                    "; foot-mounted: zero velocity at every footfall"
+                } else {
+                    ""
                 }
             ),
         ),

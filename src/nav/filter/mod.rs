@@ -67,6 +67,8 @@ pub enum FilterEvent {
         tilt_deg: f64,
         gyro_noise_deg_s_rt_hz: f64,
         accel_noise_ug_rt_hz: f64,
+        /// Zero velocity at every footfall (`--stance on`).
+        stance: bool,
     },
     /// The field at Initialize is no plausible Earth field: no compass this run.
     MagUnusable { norm_ut: f64 },
@@ -450,6 +452,7 @@ impl Filter {
             tilt_deg: up_body.angle(&Vector3::z()).to_degrees(),
             gyro_noise_deg_s_rt_hz: self.noise.gyro_rad_s_rt_hz.to_degrees(),
             accel_noise_ug_rt_hz: self.noise.accel_m_s2_rt_hz / STANDARD_GRAVITY_M_S2 * 1e6,
+            stance: self.stance.is_some(),
         });
     }
 
