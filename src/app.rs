@@ -44,8 +44,8 @@ pub struct Board {
     pub toml: String,
 }
 
-/// The board a `--board` argument names: a board file, or a built-in name (`seed`,
-/// `icm42688`) where no file of that name exists; without one, the seed's.
+/// The board a `--board` argument names: a built-in name (`seed`, `icm42688`), else a board
+/// file; without one, the seed's.
 pub fn board(arg: Option<&Path>) -> Result<Board> {
     let Some(path) = arg else {
         return Ok(Board {
@@ -53,8 +53,11 @@ pub fn board(arg: Option<&Path>) -> Result<Board> {
             toml: SEED_BOARD_TOML.to_string(),
         });
     };
-    if !path.exists()
-        && let Some(name) = path.to_str()
+    // A name without `.toml` and without a directory is a built-in's (a file of that name in
+    // the working directory does not shadow it); anything else is a file.
+    if let Some(name) = path.to_str()
+        && !name.ends_with(".toml")
+        && !name.contains(std::path::MAIN_SEPARATOR)
     {
         if let Some((description, text)) = BoardDescription::builtin(name) {
             return Ok(Board {
@@ -62,7 +65,7 @@ pub fn board(arg: Option<&Path>) -> Result<Board> {
                 toml: text.to_string(),
             });
         }
-        if !name.ends_with(".toml") && !name.contains(std::path::MAIN_SEPARATOR) {
+        if !path.exists() {
             let names: Vec<&str> = BUILTIN_BOARDS.iter().map(|b| b.0).collect();
             anyhow::bail!(
                 "unknown board '{name}' (built-in: {}; or a board file ending in .toml)",

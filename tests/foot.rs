@@ -12,9 +12,13 @@ use std::sync::Arc;
 const SEEDS: [u64; 5] = [1, 2, 3, 4, 5];
 
 fn percent(runs: &[walk::WalkResult]) -> Vec<f64> {
-    runs.iter()
+    let v: Vec<f64> = runs
+        .iter()
         .map(|r| 100.0 * r.final_error_m[1] / r.distance_m)
-        .collect()
+        .collect();
+    // A filter that never started or diverged leaves NaN, which no comparison below would see.
+    assert!(v.iter().all(|e| e.is_finite()), "{v:?}");
+    v
 }
 
 fn worst(v: &[f64]) -> f64 {

@@ -29,9 +29,10 @@ pub const VERTICAL_OVER_HORIZONTAL: f64 = 1.5;
 /// stand-alone receivers (0.1 m/s, NEO-6/7/M8 datasheets), which also covers RMC's
 /// resolution (0.01 knot, 0.1°).
 pub const VELOCITY_SIGMA_M_S: f64 = 0.1;
-/// Claimed accuracies outside this range (m) are not believed: better than RTK, or a fix that
-/// says it does not know where it is.
-pub const PLAUSIBLE_SIGMA_M: (f64, f64) = (0.01, 1000.0);
+/// Claimed accuracies outside this range (m) are not believed: better than any receiver (an
+/// RTK solution claims a few millimetres — the GNSS files of GNSS/INS toolboxes carry 2–10 mm —
+/// none claims below one), or a fix that says it does not know where it is.
+pub const PLAUSIBLE_SIGMA_M: (f64, f64) = (0.001, 1000.0);
 /// A fix that repeats the previous position exactly for this long while the board moves is
 /// a receiver holding its last fix, s.
 pub const FROZEN_S: f64 = 5.0;

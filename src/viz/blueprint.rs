@@ -31,9 +31,9 @@ pub fn default_blueprint(channels: RawChannels, truth: bool, modes: &[ModeId]) -
             .with_origin(paths::ATTITUDE)
             .into(),
         // Two views of the trajectory: one that follows the estimated board (its origin is
-        // the board's translation, its contents what is drawn about the board — so the board,
-        // the true one, the 1σ ellipsoid and the fix never shrink to a dot however far the
-        // path runs), and the whole path.
+        // the board's translation, its contents what is drawn about the board — the board and
+        // the true one, each with a marker of fixed screen size, and the 1σ ellipse — so they
+        // stay in sight however far the path runs), and the whole path.
         Tabs::new([
             Spatial3DView::new("Around the board (follows it, m)")
                 .with_origin(paths::FOLLOW)

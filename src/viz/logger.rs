@@ -304,6 +304,14 @@ impl RerunLogger {
                 .with_fill_mode(rerun::FillMode::Solid),
         )?;
         rec.log_static(paths::BOARD, &rerun::TransformAxes3D::new(0.2))?;
+        // A marker of fixed screen size at the board: a life-size board is a speck once the
+        // view has framed metres of error or an ellipse of σ; the marker stays visible.
+        rec.log_static(
+            paths::BOARD_MARKER,
+            &rerun::Points3D::new([[0.0f32; 3]])
+                .with_colors([board_rgba])
+                .with_radii([rerun::Radius::new_ui_points(6.0)]),
+        )?;
         attitude_view::log_reference(&rec, REFERENCE_RGBA)?;
         attitude_view::log_board(
             &rec,
@@ -496,6 +504,12 @@ impl RerunLogger {
                 self.rec.log_static(
                     paths::TRUE_BOARD_BOX,
                     &rerun::Boxes3D::from_half_sizes([BOARD_HALF_SIZE_M]).with_colors([TRUE_RGBA]),
+                )?;
+                self.rec.log_static(
+                    paths::TRUE_BOARD_MARKER,
+                    &rerun::Points3D::new([[0.0f32; 3]])
+                        .with_colors([TRUE_RGBA])
+                        .with_radii([rerun::Radius::new_ui_points(5.0)]),
                 )?;
                 attitude_view::log_board(
                     &self.rec,

@@ -37,9 +37,12 @@ pub const FOLLOW: &str = "world/follow";
 /// Rotation only (below `FOLLOW`): the estimated attitude.
 pub const BOARD: &str = "world/follow/board";
 pub const BOARD_BOX: &str = "world/follow/board/box";
+/// A point of fixed screen size at the board, so it never shrinks to nothing.
+pub const BOARD_MARKER: &str = "world/follow/board/marker";
 /// The true board relative to the estimated one: translation true − estimated position.
 pub const TRUE_BOARD: &str = "world/follow/true_board";
 pub const TRUE_BOARD_BOX: &str = "world/follow/true_board/box";
+pub const TRUE_BOARD_MARKER: &str = "world/follow/true_board/marker";
 /// The filter's horizontal 1σ position ellipse about the estimate (east, north).
 pub const POSITION_SIGMA: &str = "world/follow/position_sigma";
 pub const PATH_TRUE: &str = "world/path/true";

@@ -183,6 +183,10 @@ pub struct ImportSource {
     queue: VecDeque<SourceItem>,
     /// GPS fixes of a separate file (gnss-ins-sim's, or `--gps FILE`), device time, in order.
     fixes: VecDeque<FileFix>,
+    /// The `--gps` file's name, for the notes on fixes outside the log's time.
+    gps_file: Option<String>,
+    /// Fixes of the separate file timed before the log's first sample (placed at it).
+    fixes_before_start: u64,
     gps_origin: Option<Geodetic>,
     last_position: Option<Geodetic>,
     notes_given: [u64; SkipKind::ALL.len() + 2],
@@ -302,6 +306,8 @@ impl ImportSource {
             last_t_s: 0.0,
             queue,
             fixes,
+            gps_file: None,
+            fixes_before_start: 0,
             gps_origin: None,
             last_position: None,
             notes_given: [0; SkipKind::ALL.len() + 2],
@@ -321,6 +327,16 @@ impl ImportSource {
                 path.display()
             );
         }
+        // The fixes are placed by their time in the log's clock: a log timed by its rate alone
+        // has no clock to place them in.
+        if self.spec.map.time.is_none() {
+            bail!(
+                "{} has no time column (its samples are timed by the rate alone), so the fixes \
+                 of --gps {} cannot be placed among them",
+                self.label,
+                path.display()
+            );
+        }
         let time_scale = self
             .spec
             .map
@@ -329,17 +345,18 @@ impl ImportSource {
             .and_then(|t| t.unit)
             .map_or(1.0, super::units::TimeUnit::seconds);
         let file = super::gps_file::read(path, time_scale)?;
-        if file.lines_skipped > 0 {
+        if let Some((line, why)) = &file.first_skipped {
             self.queue.push_back(SourceItem::Note {
                 t_s: 0.0,
                 level: EventLevel::Warn,
                 text: format!(
-                    "{}: {} line(s) are neither a fix nor a comment and were left out",
+                    "{}:{line}: {why}; {} such line(s) left out",
                     path.display(),
                     file.lines_skipped
                 ),
             });
         }
+        self.gps_file = Some(path.display().to_string());
         self.summary.gps_lines_skipped += file.lines_skipped;
         self.fixes = file.fixes.into();
         Ok(self)
@@ -504,11 +521,14 @@ impl ImportSource {
                 break;
             };
             // Between the previous sample and this one (fixes before the first sample at 0).
-            let fix_t_s = self
-                .timeline
-                .sensor_time(fix.device_t_s)
-                .unwrap_or(0.0)
-                .clamp(self.last_t_s, t_s);
+            let fix_t_s = match self.timeline.sensor_time(fix.device_t_s) {
+                Some(t) if t >= 0.0 => t,
+                _ => {
+                    self.fixes_before_start += 1;
+                    0.0
+                }
+            }
+            .clamp(self.last_t_s, t_s);
             self.gps(fix_t_s, fix);
         }
     }
@@ -550,6 +570,29 @@ impl ImportSource {
                 self.summary.lines,
                 self.summary.skipped
             ));
+        }
+        // A separate file's fixes outside the log's time: said, counted, never silently lost.
+        if let Some(gps) = self.gps_file.clone() {
+            let after = self.fixes.len();
+            self.fixes.clear();
+            let before = self.fixes_before_start;
+            let used = self.summary.gps_fixes;
+            if before > 0 || after > 0 {
+                self.queue.push_back(SourceItem::Note {
+                    t_s: self.last_t_s,
+                    level: EventLevel::Warn,
+                    text: format!(
+                        "{gps}: {before} fix(es) before the log's first sample (placed at it) \
+                         and {after} after its last (left out); {used} fell within it{}",
+                        if used <= before {
+                            " — are the two files in the same clock and time unit?"
+                        } else {
+                            ""
+                        }
+                    ),
+                });
+            }
+            self.summary.gps_lines_skipped += after as u64;
         }
         let summary = self.summary();
         let clean = summary.skipped.total() == 0 && summary.jumps == 0;
@@ -971,7 +1014,8 @@ pub(crate) mod tests {
             &dir,
             "gnss.txt",
             "# t lat lon h s_lat s_lon s_h\n100.5 47.0 8.0 400 0.02 0.03 0.05\n\
-             101.5 47.00001 8.0 400 0.02 0.03 0.05\nnot a fix\n102.5 47.00002 8.0 400\n",
+             101.5 47.00001 8.0 400 0.02 0.03 0.05\nnot a fix\n102.5 47.00002 8.0 400\n\
+             200.0 47.00002 8.0 400\n",
         );
         let spec = custom("time=1:s,gyro=2..4:deg/s,accel=5..7:g");
         let mut src = ImportSource::open(&log, &spec)
@@ -995,9 +1039,26 @@ pub(crate) mod tests {
         assert!((north - 1.11).abs() < 0.01, "{north} m north");
         let summary = src.summary().to_string();
         assert!(
-            summary.contains("3 GPS fixes") && summary.contains("1 GPS line(s) left out"),
+            summary.contains("3 GPS fixes") && summary.contains("2 GPS line(s) left out"),
             "{summary}"
         );
+        let n = notes(&items);
+        assert!(
+            n.iter().any(|(_, t)| t.contains("gnss.txt:4: not a fix")),
+            "{n:#?}"
+        );
+        assert!(
+            n.iter()
+                .any(|(_, t)| t.contains("1 after its last (left out); 3 fell within it")),
+            "{n:#?}"
+        );
+        // A log timed by its rate alone cannot place the fixes.
+        let e = ImportSource::open(&log, &custom("gyro=2..4:deg/s,accel=5..7:g,rate=100"))
+            .unwrap()
+            .with_gps_file(&gps)
+            .err()
+            .unwrap();
+        assert!(format!("{e:#}").contains("has no time column"), "{e:#}");
         // A log with GPS columns of its own refuses a second stream.
         let with_gps = write(
             &dir,

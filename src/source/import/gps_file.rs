@@ -8,10 +8,12 @@
 //!   time is in the IMU log's time column's clock and unit (both in GPS seconds of week, say).
 //!   A first line that is not numbers is a header; lines starting with `#`, `%` or `//` are
 //!   comments.
-//! - **NMEA** (lines starting with `$`): an epoch per GGA, with the RMC, VTG and GST
-//!   sentences that follow it (so the filter also reads their velocity and σ); its time is the
-//!   GGA's UTC time of day in seconds (past midnight it keeps counting), which must then be
-//!   the IMU log's clock too. The σ is HDOP × 2.5 m, as on the serial port, unless a GST says.
+//! - **NMEA** (lines starting with `$`): an epoch per UTC time — the GGA that gives the
+//!   position and the RMC and GST of the same time, and a VTG (which has no time) with the
+//!   epoch it arrives in, in whatever order the receiver sends them (a u-blox sends RMC, VTG,
+//!   GGA) — so the filter also reads their velocity and σ; its time is that UTC time of day in
+//!   seconds (past midnight it keeps counting), which must then be the IMU log's clock too.
+//!   The σ is HDOP × 2.5 m, as on the serial port, unless a GST says.
 //!
 //! A line that is neither is counted and left out (the import's summary says how many); a
 //! file without a single fix is an error.
@@ -41,6 +43,17 @@ pub struct GpsFile {
     pub fixes: Vec<FileFix>,
     /// Lines that are neither a fix nor a comment nor the header.
     pub lines_skipped: u64,
+    /// The first of them: its line number (from 1) and why.
+    pub first_skipped: Option<(usize, String)>,
+}
+
+impl GpsFile {
+    fn skip(&mut self, line_no: usize, why: impl Into<String>) {
+        self.lines_skipped += 1;
+        if self.first_skipped.is_none() {
+            self.first_skipped = Some((line_no, why.into()));
+        }
+    }
 }
 
 /// Seconds in a day: an NMEA file's time of day wraps at midnight.
@@ -59,9 +72,14 @@ pub fn read(path: &Path, time_scale: f64) -> Result<GpsFile> {
         _ => read_columns(&text, time_scale),
     };
     if file.fixes.is_empty() {
+        let first = file
+            .first_skipped
+            .as_ref()
+            .map(|(line, why)| format!("; line {line}: {why}"))
+            .unwrap_or_default();
         bail!(
             "{}: no GPS fix in it (expected columns time, latitude °, longitude °, height m \
-             [, σ latitude, σ longitude, σ height m], or NMEA GGA sentences)",
+             [, σ latitude, σ longitude, σ height m], or NMEA GGA sentences){first}",
             path.display()
         );
     }
@@ -76,7 +94,7 @@ fn read_columns(text: &str, time_scale: f64) -> GpsFile {
     let mut file = GpsFile::default();
     let mut spans = Vec::new();
     let mut header_allowed = true;
-    for line in text.lines().map(str::trim) {
+    for (k, line) in text.lines().map(str::trim).enumerate() {
         if line.is_empty() || is_comment(line) {
             continue;
         }
@@ -89,7 +107,10 @@ fn read_columns(text: &str, time_scale: f64) -> GpsFile {
         let (Some(t), Some(lat), Some(lon), Some(h)) = (number(0), number(1), number(2), number(3))
         else {
             if !header_allowed {
-                file.lines_skipped += 1;
+                file.skip(
+                    k + 1,
+                    "not a fix (time, latitude, longitude, height as numbers)",
+                );
             }
             header_allowed = false;
             continue;
@@ -116,48 +137,107 @@ fn read_columns(text: &str, time_scale: f64) -> GpsFile {
     file
 }
 
+/// The UTC time of day of a sentence whose first field is one (GGA, RMC, GST, ZDA…), s.
+fn utc_field_s(line: &str) -> Option<f64> {
+    let field = line.split(',').nth(1)?;
+    let field = field.split('*').next()?;
+    if field.len() < 6 || !field.is_char_boundary(6) {
+        return None;
+    }
+    let (h, m, sec) = (
+        field[..2].parse::<f64>().ok()?,
+        field[2..4].parse::<f64>().ok()?,
+        field[4..].parse::<f64>().ok()?,
+    );
+    (h < 24.0 && m < 60.0 && sec < 61.0).then_some(h * 3600.0 + m * 60.0 + sec)
+}
+
+/// The sentences of one UTC time, while they are gathered.
+struct Epoch {
+    utc_s: f64,
+    fix: Option<(Option<Geodetic>, Option<f64>)>,
+    nmea: Vec<String>,
+    first_line: usize,
+}
+
 fn read_nmea(text: &str) -> GpsFile {
     let mut file = GpsFile::default();
-    let mut day_offset_s = 0.0;
-    let mut last_utc_s: Option<f64> = None;
-    for line in text.lines().map(str::trim) {
+    let mut epochs: Vec<Epoch> = Vec::new();
+    // Untimed sentences (VTG) that came before any timed one.
+    let mut waiting: Vec<(usize, String)> = Vec::new();
+    for (k, line) in text.lines().map(str::trim).enumerate() {
         if line.is_empty() || is_comment(line) {
             continue;
         }
-        let Ok(sentence) = parse_sentence(line) else {
-            file.lines_skipped += 1;
-            continue;
+        let sentence = match parse_sentence(line) {
+            Ok(s) => s,
+            Err(e) => {
+                file.skip(k + 1, format!("not an NMEA sentence: {e}"));
+                continue;
+            }
         };
-        match sentence {
-            NmeaSentence::Gga(gga) => {
-                let Some(utc_s) = gga.utc_s else {
-                    // A fix without a time cannot be placed among the samples.
-                    file.lines_skipped += 1;
-                    continue;
-                };
-                if last_utc_s.is_some_and(|last| utc_s + DAY_S / 2.0 < last) {
-                    day_offset_s += DAY_S;
-                }
-                last_utc_s = Some(utc_s);
-                let position = gga.position.filter(|_| gga.quality > 0).map(|p| Geodetic {
-                    lat_deg: p.lat_deg,
-                    lon_deg: p.lon_deg,
-                    // Above the ellipsoid: GGA's altitude is above the geoid.
-                    alt_m: gga.alt_m.unwrap_or(0.0) + gga.geoid_separation_m.unwrap_or(0.0),
-                });
-                file.fixes.push(FileFix {
-                    device_t_s: utc_s + day_offset_s,
-                    position,
-                    accuracy_m: gga.hdop.map(|h| h * crate::source::serial::gps::UERE_M),
-                    nmea: vec![line.to_string()],
+        let utc_s = match &sentence {
+            NmeaSentence::Gga(g) => g.utc_s,
+            NmeaSentence::Rmc(r) => r.utc_s,
+            NmeaSentence::Vtg(_) => None,
+            NmeaSentence::Other { .. } => utc_field_s(line),
+        };
+        match utc_s {
+            // A new time opens a new epoch (one receiver sends an epoch's sentences together).
+            Some(t) if epochs.last().is_none_or(|e| (e.utc_s - t).abs() > 1e-3) => {
+                let mut nmea: Vec<String> = waiting.drain(..).map(|(_, l)| l).collect();
+                nmea.push(line.to_string());
+                epochs.push(Epoch {
+                    utc_s: t,
+                    fix: None,
+                    nmea,
+                    first_line: k + 1,
                 });
             }
-            // RMC, VTG, GST (and anything else well-formed) belong to the epoch they follow.
-            _ => match file.fixes.last_mut() {
-                Some(epoch) => epoch.nmea.push(line.to_string()),
-                None => file.lines_skipped += 1,
+            Some(_) => {
+                if let Some(e) = epochs.last_mut() {
+                    e.nmea.push(line.to_string());
+                }
+            }
+            None => match epochs.last_mut() {
+                Some(e) => e.nmea.push(line.to_string()),
+                None => waiting.push((k + 1, line.to_string())),
             },
         }
+        if let NmeaSentence::Gga(gga) = sentence
+            && let Some(e) = epochs.last_mut()
+        {
+            let position = gga.position.filter(|_| gga.quality > 0).map(|p| Geodetic {
+                lat_deg: p.lat_deg,
+                lon_deg: p.lon_deg,
+                // Above the ellipsoid: GGA's altitude is above the geoid.
+                alt_m: gga.alt_m.unwrap_or(0.0) + gga.geoid_separation_m.unwrap_or(0.0),
+            });
+            let accuracy_m = gga.hdop.map(|h| h * crate::source::serial::gps::UERE_M);
+            e.fix = Some((position, accuracy_m));
+        }
+    }
+    for (line, _) in waiting {
+        file.skip(line, "a sentence without a time and no epoch to join");
+    }
+    let mut day_offset_s = 0.0;
+    let mut last_utc_s: Option<f64> = None;
+    for e in epochs {
+        let Some((position, accuracy_m)) = e.fix else {
+            // RMC and GST without a GGA: no position to place.
+            file.skip(e.first_line, "an epoch without a GGA (no position)");
+            continue;
+        };
+        if last_utc_s.is_some_and(|last| e.utc_s + DAY_S / 2.0 < last) {
+            day_offset_s += DAY_S;
+        }
+        last_utc_s = Some(e.utc_s);
+        file.fixes.push(FileFix {
+            device_t_s: e.utc_s + day_offset_s,
+            position,
+            accuracy_m,
+            nmea: e.nmea,
+        });
     }
     file
 }
@@ -222,8 +302,50 @@ mod tests {
     }
 
     #[test]
+    fn a_u_blox_epoch_in_its_own_order_keeps_its_velocity() {
+        // u-blox: RMC, VTG, GGA for each epoch; the RMC's speed must stay with its own GGA.
+        let epoch = |hms: &str, knots: f64| {
+            [
+                crate::nmea::sentence(&format!(
+                    "GPRMC,{hms},A,4723.0000,N,00832.0000,E,{knots:.1},90.0,161226,,,A"
+                )),
+                crate::nmea::sentence(&format!("GPVTG,90.0,T,,M,{knots:.1},N,,K,A")),
+                crate::nmea::sentence(&format!(
+                    "GPGGA,{hms},4723.0000,N,00832.0000,E,1,08,0.9,400.0,M,48.0,M,,"
+                )),
+            ]
+            .join("\n")
+        };
+        let text = format!("{}\n{}\n", epoch("120000.00", 1.0), epoch("120001.00", 5.0));
+        let f = read_text(&text, 1.0).unwrap();
+        assert_eq!((f.fixes.len(), f.lines_skipped), (2, 0));
+        for (fix, knots) in f.fixes.iter().zip(["1.0", "5.0"]) {
+            assert_eq!(fix.nmea.len(), 3);
+            // Its RMC and VTG carry its own speed.
+            assert!(
+                fix.nmea[..2]
+                    .iter()
+                    .all(|l| l.contains(&format!(",{knots},"))),
+                "{:?}",
+                fix.nmea
+            );
+        }
+        assert_eq!(f.fixes[1].device_t_s, 12.0 * 3600.0 + 1.0);
+    }
+
+    #[test]
     fn a_file_without_fixes_is_an_error() {
         let e = read_text("time lat lon\nnothing\n", 1.0).unwrap_err();
         assert!(format!("{e:#}").contains("no GPS fix in it"), "{e:#}");
+        // NMEA without checksums: the reason is named, with its line.
+        let e = read_text(
+            "$GPGGA,120000.00,4723.0000,N,00832.0000,E,1,08,0.9,400.0,M,48.0,M,,\n",
+            1.0,
+        )
+        .unwrap_err();
+        assert!(
+            format!("{e:#}").contains("line 1: not an NMEA sentence"),
+            "{e:#}"
+        );
     }
 }

@@ -253,6 +253,22 @@ fn foot_swing(x: f64) -> FootSwing {
     }
 }
 
+/// Σ of the unit chords of the first `k` strides, stride j along heading h0 + δ·(j + ½): in
+/// closed form (a sum of equally turning unit vectors is a chord of a circle), so a pose costs
+/// the same at the thousandth stride as at the first.
+fn chords_sum(h0_rad: f64, delta_rad: f64, k: u32) -> Vector3<f64> {
+    let k = f64::from(k);
+    let mean = h0_rad + delta_rad * k / 2.0;
+    let half = delta_rad / 2.0;
+    // sin(kδ/2) / sin(δ/2) → k as δ → 0.
+    let length = if half.abs() < 1e-9 {
+        k
+    } else {
+        (k * half).sin() / half.sin()
+    };
+    heading_direction(mean) * length
+}
+
 /// Unit vector of a heading in the world (ENU).
 fn heading_direction(heading_rad: f64) -> Vector3<f64> {
     Vector3::new(heading_rad.sin(), heading_rad.cos(), 0.0)
@@ -311,7 +327,7 @@ fn pose_in_segment(start: &Pose, s: &Segment, tau_s: f64) -> Pose {
                 heading_direction(h0 + turn_per_stride_rad * (f64::from(j) + 0.5)) * stride_m
             };
             let mut pose = *start;
-            pose.position_world_m += (0..k).map(chord).sum::<Vector3<f64>>();
+            pose.position_world_m += chords_sum(h0, turn_per_stride_rad, k) * stride_m;
             pose.angles.heading_rad = h0 + turn_per_stride_rad * f64::from(k);
             if u > stance_fraction {
                 let x = (u - stance_fraction) / (1.0 - stance_fraction);
