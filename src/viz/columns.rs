@@ -262,18 +262,21 @@ impl PoseColumns {
     }
 }
 
-/// The 1σ position ellipse at display rate, sent as columns: half sizes per frame (its
+/// The 1σ position ellipse at display rate, sent as columns: half axes and turn per frame (its
 /// centre is its entity's origin, the estimated board; colour and fill are static).
 #[derive(Default)]
 pub struct SigmaColumns {
     times_s: Vec<f64>,
     half_sizes_m: Vec<[f32; 3]>,
+    rotations_xyzw: Vec<[f32; 4]>,
 }
 
 impl SigmaColumns {
-    pub fn push(&mut self, t_s: f64, sigma_m: [f32; 3]) {
+    /// Half axes (major, minor, 0) and the turn of the major axis from east.
+    pub fn push(&mut self, t_s: f64, half_axes_m: [f32; 3], rotation_xyzw: [f32; 4]) {
         self.times_s.push(t_s);
-        self.half_sizes_m.push(sigma_m);
+        self.half_sizes_m.push(half_axes_m);
+        self.rotations_xyzw.push(rotation_xyzw);
     }
 
     pub fn flush(&mut self, rec: &RecordingStream) -> Result<()> {
@@ -283,6 +286,11 @@ impl SigmaColumns {
         let times = time_column(&mut self.times_s);
         let ellipsoids = rerun::Ellipsoids3D::update_fields()
             .with_half_sizes(self.half_sizes_m.drain(..))
+            .with_quaternions(
+                self.rotations_xyzw
+                    .drain(..)
+                    .map(rerun::Quaternion::from_xyzw),
+            )
             .columns_of_unit_batches()?;
         rec.send_columns(super::paths::POSITION_SIGMA, [times], ellipsoids)?;
         Ok(())

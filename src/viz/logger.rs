@@ -199,6 +199,8 @@ const FLUSHES_PER_SYNC: u64 = 4;
 
 /// The board: 16 × 24 × 4 cm (long axis y), solid for the estimate, wireframe for truth.
 const BOARD_HALF_SIZE_M: [f32; 3] = [0.08, 0.12, 0.02];
+/// The follow view's scale rings: faint grey.
+const SCALE_RGBA: u32 = 0xa0a0a070;
 /// The 1σ position ellipse: a pale version of the filter's blue.
 const SIGMA_RGBA: u32 = 0x3aa0ffa0;
 
@@ -265,6 +267,23 @@ impl RerunLogger {
         rec.log_static(paths::WORLD, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
         // The follow view's origin is below `world`: it needs its own up axis.
         rec.log_static(paths::FOLLOW, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        // Rings of 1 m and 10 m about the board: a scale to read the offsets by, and the
+        // extent the view frames when it opens (everything starts at the board, and the
+        // viewer would otherwise frame the first frame's centimetres and never widen).
+        let ring = |radius_m: f32| -> Vec<[f32; 3]> {
+            (0..=72)
+                .map(|k| {
+                    let a = k as f32 * std::f32::consts::TAU / 72.0;
+                    [radius_m * a.cos(), radius_m * a.sin(), 0.0]
+                })
+                .collect()
+        };
+        rec.log_static(
+            paths::FOLLOW_SCALE,
+            &rerun::LineStrips3D::new([ring(1.0), ring(10.0)])
+                .with_colors([SCALE_RGBA])
+                .with_radii([rerun::Radius::new_ui_points(0.75)]),
+        )?;
         rec.log_static(
             paths::POSITION_SIGMA,
             &rerun::Ellipsoids3D::update_fields()
@@ -487,12 +506,14 @@ impl RerunLogger {
             .push(t_s, f32x3(&p), xyzw(&UnitQuaternion::identity()));
         self.board
             .push(t_s, [0.0; 3], xyzw(&cockpit_solution.world_from_body));
-        // The horizontal 1σ ellipse (east, north), flat: a 3D ellipsoid's vertical σ is a
+        // The horizontal 1σ ellipse (turned with the east–north correlation), flat: a 3D
+        // ellipsoid's vertical σ is a
         // GPS's worst axis and would frame the view on it, shrinking the board to a dot.
         if let Some(sigma) = cockpit_solution.sigma {
-            let sigma_m = sigma.position_world_m;
+            let (major_m, minor_m, angle_rad) = sigma.horizontal_ellipse();
+            let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), angle_rad);
             self.position_sigma
-                .push(t_s, [sigma_m.x as f32, sigma_m.y as f32, 0.0]);
+                .push(t_s, [major_m as f32, minor_m as f32, 0.0], xyzw(&turn));
         }
         self.attitude_board
             .push(t_s, [0.0; 3], xyzw(&cockpit_solution.world_from_body));

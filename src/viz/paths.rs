@@ -34,6 +34,8 @@ pub const WORLD: &str = "world";
 /// hangs below it, so the view with this origin follows the board while the whole-path view
 /// (origin `world`) shows the same entities where they are.
 pub const FOLLOW: &str = "world/follow";
+/// Rings of 1 m and 10 m about the estimated board (static, below `FOLLOW`).
+pub const FOLLOW_SCALE: &str = "world/follow/scale";
 /// Rotation only (below `FOLLOW`): the estimated attitude.
 pub const BOARD: &str = "world/follow/board";
 pub const BOARD_BOX: &str = "world/follow/board/box";

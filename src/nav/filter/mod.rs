@@ -471,6 +471,7 @@ impl Filter {
                 attitude_world_rad: v3(ATT),
                 velocity_world_m_s: v3(VEL),
                 position_world_m: v3(POS),
+                position_east_north_m2: self.p[(POS, POS + 1)],
                 gyro_bias_body_rad_s: v3(BG),
                 accel_bias_body_m_s2: v3(BA),
             }),
