@@ -909,6 +909,10 @@ impl Filter {
             let turn = -skew(&lever_velocity);
             h.fixed_view_mut::<2, 3>(0, ATT)
                 .copy_from(&turn.fixed_view::<2, 3>(0, 0));
+            // And the gyro bias the rate is corrected by: ω = ω̃ − b, so δ(ω × l) = [l]× δb.
+            let bias = c * skew(&self.settings.gps.lever_arm_body_m);
+            h.fixed_view_mut::<2, 3>(0, BG)
+                .copy_from(&bias.fixed_view::<2, 3>(0, 0));
             let r = nalgebra::Matrix2::identity() * var_v;
             self.try_update(&mut vel, &h, &r, &y);
             if self.persistently_rejected(1, &vel) {
