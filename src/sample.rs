@@ -133,13 +133,7 @@ impl GpsFix {
         self.nmea
             .iter()
             .find_map(|line| match crate::nmea::parse::parse_sentence(line) {
-                Ok(crate::nmea::parse::NmeaSentence::Gga(gga)) if gga.quality > 0 => {
-                    gga.position.map(|p| crate::geodesy::Geodetic {
-                        lat_deg: p.lat_deg,
-                        lon_deg: p.lon_deg,
-                        alt_m: gga.alt_m.unwrap_or(0.0) + gga.geoid_separation_m.unwrap_or(0.0),
-                    })
-                }
+                Ok(crate::nmea::parse::NmeaSentence::Gga(gga)) => gga.geodetic(),
                 _ => None,
             })
     }

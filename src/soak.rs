@@ -15,14 +15,6 @@ use crate::source::sim::scenario::Scenario;
 use anyhow::{Context, Result, bail};
 use std::time::Instant;
 
-/// Resident memory of this process now, MB (`VmRSS`; None off Linux).
-fn rss_mb() -> Option<f64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
-    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb / 1024.0)
-}
-
 /// The `drive` scenario with its loop (everything after Initialize) repeated to fill `hours`:
 /// the loop ends where and as it starts (at the origin, heading 000°, parked), so the laps
 /// join without a jump. Their commands are dropped: one Null and Initialize at the start.
@@ -109,7 +101,7 @@ pub fn run(hours: f64, rate_hz: f64) -> Result<()> {
             outln!(
                 "  {:>4.0}   {error_m:>9.2}   {sigma_m:>6.2}   {worst_m:>16.2}   {non_finite:>10}   {:>11.1}   {:>8.1}",
                 reading.t_s() / 3600.0,
-                rss_mb().unwrap_or(f64::NAN),
+                crate::bench::rss_mb().unwrap_or(f64::NAN),
                 started.elapsed().as_secs_f64()
             )?;
             next_report_s += 3600.0;

@@ -454,6 +454,27 @@ fn mode_indicator(kind: &'static str, s: &str) -> Result<bool, NmeaError> {
     }
 }
 
+impl Gga {
+    /// The fix on the WGS-84 ellipsoid: its position where the quality says there is a fix,
+    /// the height above the ellipsoid (the altitude is above the geoid: plus the separation).
+    pub fn geodetic(&self) -> Option<crate::geodesy::Geodetic> {
+        let p = self.position.filter(|_| self.quality > 0)?;
+        Some(crate::geodesy::Geodetic {
+            lat_deg: p.lat_deg,
+            lon_deg: p.lon_deg,
+            alt_m: self.alt_m.unwrap_or(0.0) + self.geoid_separation_m.unwrap_or(0.0),
+        })
+    }
+}
+
+/// The UTC time of day of a sentence whose first field is one (GGA, RMC, GST, ZDA…), s;
+/// None where that field is empty or not a time.
+pub fn sentence_utc_s(line: &str) -> Option<f64> {
+    let body = line.split('*').next()?;
+    let field = body.split(',').nth(1)?;
+    utc_time("", field).ok().flatten()
+}
+
 /// `hhmmss` or `hhmmss.sss` → seconds of the day.
 fn utc_time(kind: &'static str, s: &str) -> Result<Option<f64>, NmeaError> {
     if s.is_empty() {

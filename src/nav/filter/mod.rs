@@ -648,7 +648,7 @@ impl Filter {
         // The accelerometers' scale and cross-axis errors, the same way in the velocity change
         // (the epoch's mean acceleration, gravity removed, over its interval).
         let dv_m_s =
-            ((e.specific_force_world / n + strapdown::gravity_world_m_s2()) * e.dt_s).norm();
+            ((iv.specific_force_world_m_s2 + strapdown::gravity_world_m_s2()) * e.dt_s).norm();
         let accel_scale_var = self.settings.accel_scale_sigma.powi(2) * dv_m_s * 1.0;
         for k in 0..3 {
             self.p[(VEL + k, VEL + k)] += accel_scale_var;

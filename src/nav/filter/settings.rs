@@ -169,6 +169,13 @@ pub struct FilterSettings {
     pub accel_full_scale_m_s2: Option<f64>,
 }
 
+/// A part's worst sensitivity error plus its nonlinearity, fraction: what is left of its
+/// scale after the factory trim or the seed's calibration.
+fn scale_error(p: &crate::board::PartErrors) -> f64 {
+    let (lo, hi) = p.sensitivity_error_range;
+    lo.abs().max(hi.abs()) + p.nonlinearity
+}
+
 /// Geometric centre (in log time) of a flicker band: the correlation time of the one
 /// Gauss–Markov process that stands for the board's several (see `assets/board.toml`).
 fn band_centre_s((lo, hi): (f64, f64)) -> f64 {
@@ -215,22 +222,11 @@ impl FilterSettings {
             initial_gyro_bias_rad_s: noise.gyro_bias_rad_s,
             initial_accel_bias_m_s2: noise.accel_bias_m_s2,
             // Sensitivity error after the seed's calibration plus the nonlinearity.
-            gyro_scale_sigma: worst(g, &|p| {
-                p.sensitivity_error_range
-                    .0
-                    .abs()
-                    .max(p.sensitivity_error_range.1.abs())
-                    + p.nonlinearity
-            }),
+            gyro_scale_sigma: worst(g, &scale_error),
             // Sensitivity error, nonlinearity, and the tilt of the sensitive axes (die and board
             // mounting: a cross-axis sensitivity of tan(angle)).
             accel_scale_sigma: worst(a, &|p| {
-                p.sensitivity_error_range
-                    .0
-                    .abs()
-                    .max(p.sensitivity_error_range.1.abs())
-                    + p.nonlinearity
-                    + (p.misalignment_rad + board.board_misalignment_rad).tan()
+                scale_error(p) + (p.misalignment_rad + board.board_misalignment_rad).tan()
             }),
             rate_is_interval_mean: false,
             gyro_full_scale_rad_s: Some(worst(g, &|p| p.full_scale_si.unwrap_or(f64::INFINITY)))

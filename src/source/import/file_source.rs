@@ -247,16 +247,7 @@ impl ImportSource {
         let expected = lines_total.checked_sub(scan.header_lines);
         let decoder = LineDecoder::new(&spec);
         let fixes = match &origin {
-            Origin::Dir(d) => d
-                .fixes
-                .iter()
-                .map(|&(device_t_s, p)| FileFix {
-                    device_t_s,
-                    position: Some(p),
-                    accuracy_m: None,
-                    nmea: Vec::new(),
-                })
-                .collect(),
+            Origin::Dir(d) => d.fixes.iter().cloned().collect(),
             Origin::File(_) => VecDeque::new(),
         };
         let lines = origin.lines()?;

@@ -8,6 +8,7 @@
 //! lines as `time.csv`. Latitude and longitude are in the unit the header names (the
 //! simulator writes `(deg)` by default and `(rad)` when asked), degrees otherwise.
 
+use super::gps_file::FileFix;
 use super::lines::{LogLines, check_parallel_lengths};
 use super::mapping::{ColumnMap, ColumnRef, Group};
 use super::reader::{Geodetic, parse_number};
@@ -32,7 +33,7 @@ pub struct SimDir {
     /// The mapping, with GPS columns added when `gps-0.csv` is read in parallel.
     pub map: ColumnMap,
     /// GPS fixes from `gps-0.csv` at `gps_time.csv`'s times (device time, s).
-    pub fixes: Vec<(f64, Geodetic)>,
+    pub fixes: Vec<FileFix>,
     /// GPS lines that could not be used.
     pub gps_lines_skipped: u64,
 }
@@ -128,7 +129,7 @@ impl SimDir {
 
 /// Fixes from a time file and a position file, line by line; lines that are not numbers are
 /// counted and left out (the IMU data does not depend on them).
-fn read_fixes(time_path: &Path, gps_path: &Path) -> Result<(Vec<(f64, Geodetic)>, u64)> {
+fn read_fixes(time_path: &Path, gps_path: &Path) -> Result<(Vec<FileFix>, u64)> {
     let mut lines = LogLines::open_parallel(&[time_path.to_path_buf(), gps_path.to_path_buf()])
         .context("gnss-ins-sim GPS files")?;
     let mut spans = Vec::new();
@@ -145,14 +146,16 @@ fn read_fixes(time_path: &Path, gps_path: &Path) -> Result<(Vec<(f64, Geodetic)>
             .map(|i| parse_number(field(i), false).filter(|v| v.is_finite()))
             .collect();
         match values {
-            Some(v) => fixes.push((
-                v[0],
-                Geodetic {
+            Some(v) => fixes.push(FileFix {
+                device_t_s: v[0],
+                position: Some(Geodetic {
                     lat_deg: v[1] * degrees_per_unit,
                     lon_deg: v[2] * degrees_per_unit,
                     alt_m: v[3],
-                },
-            )),
+                }),
+                accuracy_m: None,
+                nmea: Vec::new(),
+            }),
             None if !header_seen && fixes.is_empty() => {
                 // The header: `gps_time (sec),gps_lat (deg),gps_lon (deg),gps_alt (m),…`.
                 header_seen = true;
@@ -164,7 +167,7 @@ fn read_fixes(time_path: &Path, gps_path: &Path) -> Result<(Vec<(f64, Geodetic)>
         }
     }
     // Merged into the samples by time, so they must be in time order.
-    fixes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    fixes.sort_by(|a, b| a.device_t_s.total_cmp(&b.device_t_s));
     Ok((fixes, skipped))
 }
 

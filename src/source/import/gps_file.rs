@@ -20,7 +20,7 @@
 
 use super::tokenize::{self, Delimiter};
 use crate::geodesy::Geodetic;
-use crate::nmea::parse::{NmeaSentence, parse_sentence};
+use crate::nmea::parse::{NmeaSentence, parse_sentence, sentence_utc_s};
 use anyhow::{Context, Result, bail};
 use std::path::Path;
 
@@ -137,21 +137,6 @@ fn read_columns(text: &str, time_scale: f64) -> GpsFile {
     file
 }
 
-/// The UTC time of day of a sentence whose first field is one (GGA, RMC, GST, ZDA…), s.
-fn utc_field_s(line: &str) -> Option<f64> {
-    let field = line.split(',').nth(1)?;
-    let field = field.split('*').next()?;
-    if field.len() < 6 || !field.is_char_boundary(6) {
-        return None;
-    }
-    let (h, m, sec) = (
-        field[..2].parse::<f64>().ok()?,
-        field[2..4].parse::<f64>().ok()?,
-        field[4..].parse::<f64>().ok()?,
-    );
-    (h < 24.0 && m < 60.0 && sec < 61.0).then_some(h * 3600.0 + m * 60.0 + sec)
-}
-
 /// The sentences of one UTC time, while they are gathered.
 struct Epoch {
     utc_s: f64,
@@ -180,7 +165,7 @@ fn read_nmea(text: &str) -> GpsFile {
             NmeaSentence::Gga(g) => g.utc_s,
             NmeaSentence::Rmc(r) => r.utc_s,
             NmeaSentence::Vtg(_) => None,
-            NmeaSentence::Other { .. } => utc_field_s(line),
+            NmeaSentence::Other { .. } => sentence_utc_s(line),
         };
         match utc_s {
             // A new time opens a new epoch (one receiver sends an epoch's sentences together).
@@ -207,12 +192,7 @@ fn read_nmea(text: &str) -> GpsFile {
         if let NmeaSentence::Gga(gga) = sentence
             && let Some(e) = epochs.last_mut()
         {
-            let position = gga.position.filter(|_| gga.quality > 0).map(|p| Geodetic {
-                lat_deg: p.lat_deg,
-                lon_deg: p.lon_deg,
-                // Above the ellipsoid: GGA's altitude is above the geoid.
-                alt_m: gga.alt_m.unwrap_or(0.0) + gga.geoid_separation_m.unwrap_or(0.0),
-            });
+            let position = gga.geodetic();
             let accuracy_m = gga.hdop.map(|h| h * crate::source::serial::gps::UERE_M);
             e.fix = Some((position, accuracy_m));
         }
