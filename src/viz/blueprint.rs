@@ -30,17 +30,18 @@ pub fn default_blueprint(channels: RawChannels, truth: bool, modes: &[ModeId]) -
         Spatial3DView::new("Attitude (board ×10, world ENU)")
             .with_origin(paths::ATTITUDE)
             .into(),
-        // Two views of the trajectory: one that follows the estimated board (its origin is
-        // the board's translation, its contents what is drawn about the board — the board and
-        // the true one, each with a marker of fixed screen size, and the 1σ ellipse — so they
-        // stay in sight however far the path runs), and the whole path.
+        // Two views of the trajectory: the whole path (the tab that opens), and one that
+        // follows the estimated board (its origin is the board's translation, its contents
+        // what is drawn about the board — the board and the true one, each with a marker of
+        // fixed screen size, and the 1σ ellipse — so they stay in sight however far the path
+        // runs).
         Tabs::new([
+            Spatial3DView::new("Trajectory (world ENU, m)")
+                .with_origin(paths::WORLD)
+                .into(),
             Spatial3DView::new("Around the board (follows it, m)")
                 .with_origin(paths::FOLLOW)
                 .with_contents(["$origin/**"])
-                .into(),
-            Spatial3DView::new("Trajectory (world ENU, m)")
-                .with_origin(paths::WORLD)
                 .into(),
             // Where fixes carry latitude and longitude: the fixes and the filter on a map
             // (OpenStreetMap tiles, when the viewer is online).
