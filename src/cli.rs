@@ -361,6 +361,33 @@ pub struct ImportArgs {
     pub out: OutputArgs,
 }
 
+/// What an offline analysis (`allan`, `calibrate`) reads, whole: a raw recording or another
+/// IMU's log, else the simulated board.
+#[derive(Debug, Clone, Args)]
+pub struct SeriesArgs {
+    /// A raw recording (from `record`), or another IMU's log (with --preset or --columns).
+    #[arg(value_name = "FILE")]
+    pub file: Option<PathBuf>,
+    #[command(flatten)]
+    pub layout: LayoutArgs,
+    /// Without FILE: simulate the board in this scenario (a built-in name or FILE.toml).
+    #[arg(long, value_name = "NAME|FILE.toml", conflicts_with = "file")]
+    pub scenario: Option<String>,
+    /// The simulation's sample rate, Hz (1–2000).
+    #[arg(long, default_value_t = DEFAULT_RATE_HZ, value_parser = parse_rate_hz, allow_negative_numbers = true, conflicts_with = "file")]
+    pub rate: f64,
+    /// The simulation's length, s (default: the scenario's).
+    #[arg(long, value_parser = parse_duration_s, allow_negative_numbers = true, conflicts_with = "file")]
+    pub duration: Option<f64>,
+    /// The simulation's random seed: the board unit.
+    #[arg(long, default_value_t = DEFAULT_SEED, allow_negative_numbers = true, value_parser = parse_seed, conflicts_with = "file")]
+    pub seed: u64,
+    /// Board description: the simulated board, or the one a raw recording's ticks are read
+    /// with (default: the recording's built-in board, else the seed's).
+    #[arg(long, value_name = "NAME|FILE.toml")]
+    pub board: Option<PathBuf>,
+}
+
 /// A serial IMU (and GPS).
 #[derive(Debug, Clone, Args)]
 pub struct SerialPortArgs {

@@ -22,7 +22,7 @@ use std::path::Path;
 
 /// The layout of an IMU's lines: `--preset`, `--columns`, both (the mapping changes the
 /// preset), or for a file whose header gives it away, the preset it matches.
-fn import_spec(layout: &LayoutArgs, path: Option<&Path>) -> Result<ImportSpec> {
+pub(crate) fn import_spec(layout: &LayoutArgs, path: Option<&Path>) -> Result<ImportSpec> {
     let text = match given_layout(layout) {
         Some(text) => text,
         None => match path.and_then(detect_preset) {
@@ -169,36 +169,47 @@ fn open_serial(args: &SerialPortArgs) -> Result<SerialImuSource> {
 /// they did when it was recorded.
 pub fn replay(args: &ReplayArgs, out: &OutputArgs) -> Result<Session> {
     let source = ReplaySource::open(&args.file)?;
-    // Without --board, a recording made with a built-in board is read with that board.
-    let builtin = source.header().board.as_ref().and_then(|recorded| {
-        crate::board::description::BUILTIN_BOARDS
-            .iter()
-            .find(|(_, _, text)| BoardRef::from_toml("", text).toml_hash == recorded.toml_hash)
-            .map(|(name, _, _)| std::path::PathBuf::from(name))
-    });
-    let board = app::board(args.board.as_deref().or(builtin.as_deref()))?;
-    if let Some(recorded) = &source.header().board {
-        let ours = BoardRef::from_toml(&board.description.name, &board.toml);
-        if ours.toml_hash != recorded.toml_hash {
-            let which = match &args.board {
-                Some(path) => format!("{}", path.display()),
-                None => "the seed's board (assets/board.toml)".into(),
-            };
-            eprintln!(
-                "lowcost-ins: warning: {} was recorded with board '{}' ({}); its ticks are converted with {which} ({}), whose text differs — pass the recording's board file with --board",
-                args.file.display(),
-                recorded.name,
-                recorded.toml_hash,
-                ours.toml_hash
-            );
-        }
-    }
+    let board = recording_board(&source, args.board.as_deref(), &args.file)?;
     Ok(Session {
         source: Box::new(source),
         board,
         nav: args.nav.clone(),
         out: out.clone(),
     })
+}
+
+/// The board a raw recording's ticks are read with: `--board`, else the built-in board the
+/// recording was made with (found by its text's hash), else the seed's; a warning when the
+/// recording names a different board text.
+pub(crate) fn recording_board(
+    source: &ReplaySource,
+    given: Option<&Path>,
+    file: &Path,
+) -> Result<app::Board> {
+    let builtin = source.header().board.as_ref().and_then(|recorded| {
+        crate::board::description::BUILTIN_BOARDS
+            .iter()
+            .find(|(_, _, text)| BoardRef::from_toml("", text).toml_hash == recorded.toml_hash)
+            .map(|(name, _, _)| std::path::PathBuf::from(name))
+    });
+    let board = app::board(given.or(builtin.as_deref()))?;
+    if let Some(recorded) = &source.header().board {
+        let ours = BoardRef::from_toml(&board.description.name, &board.toml);
+        if ours.toml_hash != recorded.toml_hash {
+            let which = match given {
+                Some(path) => format!("{}", path.display()),
+                None => "the seed's board (assets/board.toml)".into(),
+            };
+            eprintln!(
+                "lowcost-ins: warning: {} was recorded with board '{}' ({}); its ticks are converted with {which} ({}), whose text differs — pass the recording's board file with --board",
+                file.display(),
+                recorded.name,
+                recorded.toml_hash,
+                ours.toml_hash
+            );
+        }
+    }
+    Ok(board)
 }
 
 /// Write a source to a raw recording without navigating: the simulator (as the main job

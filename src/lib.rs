@@ -37,6 +37,7 @@ pub mod progress;
 pub mod recording;
 pub mod sample;
 pub mod score;
+pub mod series;
 pub mod soak;
 pub mod source;
 pub mod toml_file;
