@@ -92,6 +92,16 @@ pub fn sim_board(args: &SimArgs) -> Result<Board> {
 
 /// The simulated board for these arguments.
 pub fn sim_source(args: &SimArgs, feedback: bool, board: BoardDescription) -> Result<SimBoard> {
+    // A calibration belongs to one unit: the simulator's units are its seeds.
+    if let Some(unit) = board.spec.calibration.sim_seed
+        && unit != args.seed
+    {
+        anyhow::bail!(
+            "the board file's calibration was fitted on the simulated unit of seed {unit}, and \
+             this run simulates seed {}: run with --seed {unit}, or calibrate this unit",
+            args.seed
+        );
+    }
     let scenario = Scenario::resolve(&args.scenario)?;
     let duration_s = args.duration.unwrap_or_else(|| scenario.duration_s());
     Ok(SimBoard::new(

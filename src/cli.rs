@@ -51,6 +51,64 @@ pub enum Cmd {
     /// Score the navigation modes against optical truth: BROAD benchmark trials (files or
     /// directories of `.csv`/`.csv.gz`), beside the published filters on the same files.
     Score(ScoreArgs),
+    /// Fit the board unit's calibration from recordings (multi-position, rate table,
+    /// temperature chamber) into a board file for `--board`.
+    Calibrate(CalibrateArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    #[command(subcommand)]
+    pub what: CalibrateCmd,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum CalibrateCmd {
+    /// Accelerometers' zero offsets, sensitivities and non-orthogonality from a recording of
+    /// the board still in many orientations (e.g. `--scenario multipos`).
+    Accel(CalibrateFitArgs),
+    /// Gyros' zero offsets, sensitivities and misalignment from a rate-table recording whose
+    /// rates and axes a table file gives (e.g. `--scenario turntable --table turntable`).
+    Gyro(CalibrateGyroArgs),
+    /// Each sensor's zero offset against temperature from a chamber run at rest (e.g.
+    /// `--scenario chamber --rate 10`).
+    Temperature(CalibrateFitArgs),
+    /// The whole calibration on simulated board units, checked against their truth: fitted
+    /// figures against true ones, the chamber models against the true temperature effect,
+    /// and the seed's static drift test (Table 4) before and after.
+    Check(CalibrateCheckArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct CalibrateCheckArgs {
+    /// Number of simulated units (seeds 1…N).
+    #[arg(long, default_value_t = 10, value_parser = parse_seed_count)]
+    pub seeds: u64,
+    /// The board file the units are drawn from (default: the seed's).
+    #[arg(long, value_name = "NAME|FILE.toml")]
+    pub board: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct CalibrateFitArgs {
+    #[command(flatten)]
+    pub series: SeriesArgs,
+    /// Write the board file with this calibration added (the board the ticks were read with;
+    /// its other calibration tables kept).
+    #[arg(long, value_name = "OUT.toml")]
+    pub board_out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct CalibrateGyroArgs {
+    #[command(flatten)]
+    pub series: SeriesArgs,
+    /// The rate table's runs: a scenario (built-in name or FILE.toml) whose `spin` segments
+    /// give each rate and, by their pose, its axis, timed from the recording's start.
+    #[arg(long, value_name = "NAME|FILE.toml", default_value = "turntable")]
+    pub table: String,
+    #[arg(long, value_name = "OUT.toml")]
+    pub board_out: Option<PathBuf>,
 }
 
 #[derive(Debug, Clone, Args)]

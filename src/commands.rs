@@ -193,9 +193,38 @@ pub(crate) fn recording_board(
             .map(|(name, _, _)| std::path::PathBuf::from(name))
     });
     let board = app::board(given.or(builtin.as_deref()))?;
+    let calibration = &board.description.spec.calibration;
+    if let Some(recorded) = &source.header().board
+        && !calibration.is_empty()
+    {
+        // A calibration read onto another board's ticks would be wrong everywhere, quietly.
+        if !crate::board::calibration::names_board(&recorded.toml_hash, &board.toml) {
+            bail!(
+                "{} was recorded with board '{}' ({}); the calibration in {} belongs to the board \
+                 description {}: it is another board's calibration",
+                file.display(),
+                recorded.name,
+                recorded.toml_hash,
+                given.map_or("the board file".into(), |p| p.display().to_string()),
+                crate::board::calibration::description_hash(&board.toml)
+            );
+        }
+        let recorded_seed = crate::series::sim_seed_of(&source.header().source);
+        if let (Some(unit), Some(seed)) = (calibration.sim_seed, recorded_seed)
+            && unit != seed
+        {
+            bail!(
+                "{} is a recording of the simulated unit of seed {seed}; the calibration in the \
+                 board file was fitted on seed {unit}",
+                file.display()
+            );
+        }
+    }
     if let Some(recorded) = &source.header().board {
         let ours = BoardRef::from_toml(&board.description.name, &board.toml);
-        if ours.toml_hash != recorded.toml_hash {
+        if ours.toml_hash != recorded.toml_hash
+            && !crate::board::calibration::names_board(&recorded.toml_hash, &board.toml)
+        {
             let which = match given {
                 Some(path) => format!("{}", path.display()),
                 None => "the seed's board (assets/board.toml)".into(),

@@ -22,6 +22,7 @@ pub mod app;
 pub mod attitude;
 pub mod bench;
 pub mod board;
+pub mod calibrate;
 pub mod cli;
 pub mod commands;
 pub mod consts;

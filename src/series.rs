@@ -5,7 +5,7 @@
 //! Ticks are converted with the board's nominal chain only (working point, sensitivity, gain:
 //! [`crate::board::BoardSpec::ticks_to_si`]): no Null, no temperature compensation, no
 //! calibration — those are what the analyses find. Commands, GPS epochs and notes are left
-//! out; the source's notes still reach the terminal, counted.
+//! out; the source's notes reach the terminal (the first ten, then their count).
 
 use crate::app::Board;
 use crate::board::{CHANNEL_COUNT, Channel};
@@ -15,6 +15,9 @@ use crate::sample::{Reading, SourceItem};
 use crate::source::Source;
 use anyhow::{Result, bail};
 use nalgebra::Vector3;
+
+/// Notes of the source printed in full; the rest are counted.
+const MAX_NOTES_SHOWN: usize = 10;
 
 /// The samples of one recording, channel by channel.
 pub struct Series {
@@ -34,6 +37,9 @@ pub struct Series {
     pub recorded_board: Option<BoardRef>,
     /// The simulator's seed (the board unit), for a simulated series.
     pub sim_seed: Option<u64>,
+    /// The simulator's true sensor biases at each sample, when asked for
+    /// ([`Series::read_with_truth`]; empty otherwise).
+    pub true_bias: Vec<crate::sample::SensorBias>,
     /// Records lost between samples (sequence gaps), and the first one's time.
     pub missing_records: u64,
     pub first_gap_t_s: Option<f64>,
@@ -96,6 +102,15 @@ impl Series {
 
     /// Read every sample of a source. `board` converts ticks (None: an SI source).
     pub fn read(source: &mut dyn Source, board: Option<Board>) -> Result<Self> {
+        Self::read_keeping(source, board, false)
+    }
+
+    /// Read a simulation, keeping its true sensor biases (for checks of a fit).
+    pub fn read_with_truth(source: &mut dyn Source, board: Option<Board>) -> Result<Self> {
+        Self::read_keeping(source, board, true)
+    }
+
+    fn read_keeping(source: &mut dyn Source, board: Option<Board>, truth: bool) -> Result<Self> {
         let capacity = source
             .expected_samples()
             .map_or(0, |n| n.min(50_000_000) as usize);
@@ -111,14 +126,28 @@ impl Series {
                 .map(|b| BoardRef::from_toml(&b.description.name, &b.toml)),
             board,
             sim_seed: None,
+            true_bias: Vec::new(),
             missing_records: 0,
             first_gap_t_s: None,
         };
         let mut last_seq: Option<u64> = None;
+        let mut notes = 0usize;
         while let Some(item) = source.next_item()? {
-            let SourceItem::Sample { reading, .. } = item else {
+            if let SourceItem::Note { t_s, level, text } = &item {
+                // What the source says (a skipped line, a gap) reaches the terminal: the
+                // first few in full, then their count.
+                notes += 1;
+                if notes <= MAX_NOTES_SHOWN {
+                    eprintln!("lowcost-ins: {}{text} (at {t_s:.3} s)", level.prefix());
+                }
+                continue;
+            }
+            let SourceItem::Sample { reading, truth: t } = item else {
                 continue;
             };
+            if truth && let Some(b) = t.and_then(|t| t.sensor_bias) {
+                s.true_bias.push(b);
+            }
             if let Some(prev) = last_seq
                 && reading.seq() > prev + 1
             {
@@ -127,6 +156,12 @@ impl Series {
             }
             last_seq = Some(reading.seq());
             s.push(&reading)?;
+        }
+        if notes > MAX_NOTES_SHOWN {
+            eprintln!(
+                "lowcost-ins: … {} more notes from the source",
+                notes - MAX_NOTES_SHOWN
+            );
         }
         Ok(s)
     }
@@ -216,7 +251,7 @@ impl Series {
 
 /// The seed named in a simulated source's description ("…, seed 7"), for a recording of the
 /// simulator: the board unit a calibration belongs to.
-fn sim_seed_of(description: &str) -> Option<u64> {
+pub fn sim_seed_of(description: &str) -> Option<u64> {
     if !description.contains("simulated sensor board") {
         return None;
     }

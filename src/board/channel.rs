@@ -88,6 +88,9 @@ pub struct BoardSpec {
     /// The AD780 reference every amplifier shifts to, volts.
     pub working_point_v: f64,
     pub adc: Adc,
+    /// The unit's calibration from its board file (empty: the nominal chain alone). The
+    /// simulator ignores it — it describes what the navigation knows, not the sensors.
+    pub calibration: super::calibration::Calibration,
 }
 
 impl BoardSpec {

@@ -316,6 +316,9 @@ struct File {
     mounting: FileMounting,
     channel: Vec<Spanned<FileChannel>>,
     part: BTreeMap<String, Spanned<FilePart>>,
+    /// The unit's calibration, after the marker line `calibrate` writes.
+    #[serde(default)]
+    calibration: Option<super::calibration::FileCalibration>,
 }
 
 impl BoardDescription {
@@ -595,12 +598,17 @@ impl BoardDescription {
         let channels: [ChannelSpec; CHANNEL_COUNT] = channels
             .try_into()
             .map_err(|_| anyhow!("{name}: channel count"))?;
+        let calibration = match file.calibration {
+            Some(c) => c.into_calibration(text, name)?,
+            None => Default::default(),
+        };
         Ok(Self {
             name: b.name.clone(),
             spec: BoardSpec {
                 channels,
                 working_point_v: converter.working_point_v,
                 adc: converter.adc,
+                calibration,
             },
             parts,
             board_misalignment_rad: {

@@ -8,6 +8,7 @@
 //! source is written beside it.
 
 pub mod adc;
+pub mod calibration;
 pub mod channel;
 pub mod description;
 pub mod filter;

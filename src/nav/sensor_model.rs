@@ -1,11 +1,16 @@
 //! Ticks → SI: the first stage of the seed's `f_handle_Buf()` (§5.3.2): temperature
-//! compensation per sensor, subtract the null offset, scale to SI. Sources that deliver SI
-//! values already (imported logs, serial IMUs) only get their null offsets subtracted.
+//! compensation per sensor, subtract the null offset, scale to SI, and — for a calibrated
+//! board unit — the triads' sensitivity and axis corrections (`board::calibration`). Sources
+//! that deliver SI values already (imported logs, serial IMUs) only get their null offsets
+//! subtracted.
 //!
 //! The scale comes from the shared [`BoardSpec`], so the navigation inverts exactly the chain
 //! the board (or the simulator) applies. Null offsets are in ticks and replace the nominal zero
-//! (the 2.5 V working point) once nulling has measured them.
+//! (the 2.5 V working point, or the calibration's zero offset) once nulling has measured them.
+//! A channel's temperature model then corrects from the temperature its zero was found at
+//! (seed §6.5: polynomials in T − T_ref).
 
+use crate::board::calibration::{Calibration, TemperatureRate};
 use crate::board::{BoardSpec, CHANNEL_COUNT, Channel};
 use crate::sample::{RawSample, Reading, SiSample};
 use nalgebra::Vector3;
@@ -23,27 +28,19 @@ pub enum NullOffsets {
     },
 }
 
-/// A temperature compensation: the bias change of a channel, in ticks, at `temp_c` relative to
-/// the reference temperature taken at initialisation (seed §6.5: polynomials in T − T_ref).
-pub trait TemperatureCompensation: Send {
-    fn bias_ticks(&self, ch: Channel, temp_c: f64, temp_ref_c: f64) -> f64;
-}
-
-/// No compensation: the right choice for a board kept at one temperature.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct NoCompensation;
-
-impl TemperatureCompensation for NoCompensation {
-    fn bias_ticks(&self, _: Channel, _: f64, _: f64) -> f64 {
-        0.0
-    }
-}
+/// The motion channels (ax … wz).
+const MOTION: usize = 6;
 
 /// The sensor model of the navigation side.
 pub struct SensorModel {
     board: BoardSpec,
-    /// Ticks at which each channel reads zero (the working point until nulled).
+    /// Ticks at which each channel reads zero (the working point, or the calibration's zero,
+    /// until nulled).
     zero_ticks: [f64; CHANNEL_COUNT],
+    /// The temperature each motion channel's zero holds at (the Null's, or the
+    /// calibration's); None: the zero is the nominal one and a temperature model gives the
+    /// whole offset.
+    zero_temp_c: [Option<f64>; MOTION],
     si_per_tick: [f64; CHANNEL_COUNT],
     /// Offsets subtracted from SI sources (zero until nulled).
     si_accel_offset_m_s2: Vector3<f64>,
@@ -51,27 +48,38 @@ pub struct SensorModel {
     /// Whether the last record came from an SI source (what a null then averaged).
     si_source: bool,
     temp_ref_c: Option<f64>,
-    compensation: Box<dyn TemperatureCompensation>,
+    temp_rate: TemperatureRate,
 }
 
 impl SensorModel {
     pub fn new(board: BoardSpec) -> Self {
-        let zero_ticks = [board.working_point_ticks(); CHANNEL_COUNT];
         let si_per_tick = crate::board::CHANNELS.map(|ch| board.si_per_tick(ch));
+        let mut zero_ticks = [board.working_point_ticks(); CHANNEL_COUNT];
+        let mut zero_temp_c = [None; MOTION];
+        let cal = &board.calibration;
+        for (offset, triad) in [(0, &cal.accel), (3, &cal.gyro)] {
+            if let Some(t) = triad {
+                for k in 0..3 {
+                    zero_ticks[offset + k] += t.zero_offset_si[k] / si_per_tick[offset + k];
+                    zero_temp_c[offset + k] = t.temp_c;
+                }
+            }
+        }
         Self {
             board,
             zero_ticks,
+            zero_temp_c,
             si_per_tick,
             si_accel_offset_m_s2: Vector3::zeros(),
             si_gyro_offset_rad_s: Vector3::zeros(),
             si_source: false,
             temp_ref_c: None,
-            compensation: Box::new(NoCompensation),
+            temp_rate: TemperatureRate::default(),
         }
     }
 
-    pub fn set_compensation(&mut self, compensation: Box<dyn TemperatureCompensation>) {
-        self.compensation = compensation;
+    fn calibration(&self) -> &Calibration {
+        &self.board.calibration
     }
 
     /// The channels a null averages for this record: ticks as they came, or the SI values
@@ -108,19 +116,31 @@ impl SensorModel {
             return;
         }
         let mean_ticks = means;
+        let temp_c = self
+            .board
+            .ticks_to_si(Channel::Temp, mean_ticks[Channel::Temp.index()]);
+        // A level board reads gravity through its axes' errors: the reading whose corrected
+        // value is +1 g on z.
+        let level_raw_si = level_gravity_m_s2.map(|g| {
+            let c = self.calibration().accel.map(|a| a.correction);
+            c.and_then(|c| c.try_inverse())
+                .map_or(Vector3::new(0.0, 0.0, g), |inv| {
+                    inv * Vector3::new(0.0, 0.0, g)
+                })
+        });
         for ch in crate::board::CHANNELS {
             let i = ch.index();
-            self.zero_ticks[i] = match (ch, level_gravity_m_s2) {
+            self.zero_ticks[i] = match (ch, level_raw_si) {
                 (Channel::Temp, _) => continue,
                 (Channel::Ax | Channel::Ay | Channel::Az, None) => continue,
-                (Channel::Az, Some(g)) => mean_ticks[i] - g / self.si_per_tick[i],
+                (Channel::Ax | Channel::Ay | Channel::Az, Some(raw)) => {
+                    mean_ticks[i] - raw[i] / self.si_per_tick[i]
+                }
                 _ => mean_ticks[i],
             };
+            self.zero_temp_c[i] = Some(temp_c);
         }
-        self.temp_ref_c = Some(
-            self.board
-                .ticks_to_si(Channel::Temp, mean_ticks[Channel::Temp.index()]),
-        );
+        self.temp_ref_c = Some(temp_c);
     }
 
     /// A null's channel means in the corrected SI units the records now have: the mean
@@ -134,11 +154,21 @@ impl SensorModel {
             )
         } else {
             let si = |i: usize| (means[i] - self.zero_ticks[i]) * self.si_per_tick[i];
-            (
+            self.corrected(
                 Vector3::new(si(0), si(1), si(2)),
                 Vector3::new(si(3), si(4), si(5)),
             )
         }
+    }
+
+    /// The calibration's sensitivity and axis corrections (the zero offsets are in the
+    /// zeros already).
+    fn corrected(&self, accel: Vector3<f64>, gyro: Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        let cal = self.calibration();
+        (
+            cal.accel.map_or(accel, |c| c.correction * accel),
+            cal.gyro.map_or(gyro, |c| c.correction * gyro),
+        )
     }
 
     /// The null offsets in force.
@@ -161,7 +191,7 @@ impl SensorModel {
     }
 
     /// Convert one record.
-    pub fn to_si(&self, reading: &Reading) -> SiSample {
+    pub fn to_si(&mut self, reading: &Reading) -> SiSample {
         match reading {
             Reading::Ticks(raw) => self.ticks_to_si(raw),
             Reading::Si(s) => self.si_corrected(s),
@@ -179,21 +209,33 @@ impl SensorModel {
         }
     }
 
-    fn ticks_to_si(&self, raw: &RawSample) -> SiSample {
+    fn ticks_to_si(&mut self, raw: &RawSample) -> SiSample {
         let temp_c = self
             .board
             .ticks_to_si(Channel::Temp, f64::from(raw.ticks[Channel::Temp.index()]));
-        let temp_ref_c = self.temp_ref_c.unwrap_or(temp_c);
-        let si = |ch: Channel| {
-            let i = ch.index();
-            let comp = self.compensation.bias_ticks(ch, temp_c, temp_ref_c);
-            (f64::from(raw.ticks[i]) - comp - self.zero_ticks[i]) * self.si_per_tick[i]
+        let rate_c_s = if self.calibration().uses_temperature_rate() {
+            self.temp_rate.update(raw.t_s, temp_c)
+        } else {
+            0.0
         };
+        let si = |i: usize| {
+            // The temperature model's change since the zero was found (or, for a zero never
+            // found, its whole offset).
+            let comp = self.calibration().temperature[i].as_ref().map_or(0.0, |m| {
+                m.zero_si(temp_c, rate_c_s)
+                    - self.zero_temp_c[i].map_or(0.0, |t_ref| m.zero_si(t_ref, 0.0))
+            });
+            (f64::from(raw.ticks[i]) - self.zero_ticks[i]) * self.si_per_tick[i] - comp
+        };
+        let (accel, gyro) = self.corrected(
+            Vector3::new(si(0), si(1), si(2)),
+            Vector3::new(si(3), si(4), si(5)),
+        );
         SiSample {
             seq: raw.seq,
             t_s: raw.t_s,
-            accel_body_m_s2: Vector3::new(si(Channel::Ax), si(Channel::Ay), si(Channel::Az)),
-            gyro_body_rad_s: Vector3::new(si(Channel::Wx), si(Channel::Wy), si(Channel::Wz)),
+            accel_body_m_s2: accel,
+            gyro_body_rad_s: gyro,
             mag_body_ut: None,
             temp_c: Some(temp_c),
         }

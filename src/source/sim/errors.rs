@@ -96,6 +96,15 @@ impl ErrorSwitches {
         }
     }
 
+    /// The same without anything that wanders during a run (bias instability, rate random
+    /// walk): the true biases are then the zero offsets and the temperature effect alone.
+    pub fn without_wander(self) -> Self {
+        Self {
+            random_walk: false,
+            ..self.without_bias_instability()
+        }
+    }
+
     /// Whether the bias instability of a part of this kind is on (a temperature sensor has
     /// none to switch).
     pub fn bias_instability_of(&self, kind: PartKind) -> bool {

@@ -120,6 +120,16 @@ pub struct SimBoard {
     next_seq: u64,
 }
 
+/// The errors of the board unit a seed makes (what [`SimBoard::new`] draws): the truth a
+/// calibration of that unit is checked against.
+pub fn unit_errors(description: &BoardDescription, seed: u64) -> BoardErrors {
+    BoardErrors::draw(
+        description,
+        ErrorSwitches::default(),
+        &mut Pcg64Mcg::seed_from_u64(seed),
+    )
+}
+
 impl SimBoard {
     pub fn new(description: BoardDescription, config: SimConfig) -> Self {
         let mut rng = Pcg64Mcg::seed_from_u64(config.seed);

@@ -71,10 +71,16 @@ pub enum Motion {
         bob_m: f64,
         sway_deg: f64,
     },
+    /// A rate table: turn about the world's vertical at `rate_dps` (counter-clockwise seen
+    /// from above, the right-hand rule about up), reaching the rate and stopping smoothly
+    /// within `ramp_s`, at the held bank and pitch — so the board turns about whichever of
+    /// its axes the pose points up.
+    Spin { rate_dps: f64, ramp_s: f64 },
 }
 
 /// Distance travelled after `tau_s` of a walk of `duration_s` (the speed ramps with a quintic
-/// smoothstep whose integral is x⁴(2.5 − 3x + x²)).
+/// smoothstep whose integral is x⁴(2.5 − 3x + x²)); linear in the speed, so also the angle a
+/// spin has turned.
 fn walked_m(speed_m_s: f64, ramp_s: f64, duration_s: f64, tau_s: f64) -> f64 {
     let ramp = ramp_s.min(duration_s / 2.0);
     let integral = |x: f64| {
@@ -120,9 +126,20 @@ pub struct Scenario {
 }
 
 /// Names of the built-in scenarios, the default first.
-pub const SCENARIO_NAMES: [&str; 11] = [
-    "demo", "still", "loop", "circle30", "circle70", "swing30", "swing70", "chamber", "walk",
-    "drive", "foot",
+pub const SCENARIO_NAMES: [&str; 13] = [
+    "demo",
+    "still",
+    "loop",
+    "circle30",
+    "circle70",
+    "swing30",
+    "swing70",
+    "chamber",
+    "walk",
+    "drive",
+    "foot",
+    "multipos",
+    "turntable",
 ];
 
 impl Scenario {
@@ -276,7 +293,9 @@ fn heading_direction(heading_rad: f64) -> Vector3<f64> {
 
 fn end_pose(start: &Pose, segment: &Segment) -> Pose {
     match segment.motion {
-        Motion::Foot { .. } => pose_in_segment(start, segment, segment.duration_s),
+        Motion::Foot { .. } | Motion::Spin { .. } => {
+            pose_in_segment(start, segment, segment.duration_s)
+        }
         Motion::Hold | Motion::Swing { .. } | Motion::Circle { .. } => *start,
         Motion::Walk {
             speed_m_s, ramp_s, ..
@@ -308,6 +327,13 @@ fn end_pose(start: &Pose, segment: &Segment) -> Pose {
 fn pose_in_segment(start: &Pose, s: &Segment, tau_s: f64) -> Pose {
     match s.motion {
         Motion::Hold => *start,
+        Motion::Spin { rate_dps, ramp_s } => {
+            // The turned angle is the ramped rate's integral (the walk's distance, in
+            // degrees); heading runs clockwise, so a counter-clockwise turn lowers it.
+            let mut pose = *start;
+            pose.angles.heading_rad -= walked_m(rate_dps, ramp_s, s.duration_s, tau_s).to_radians();
+            pose
+        }
         Motion::Foot {
             strides,
             stride_m,

@@ -16,7 +16,7 @@ use serde::Deserialize;
 use std::path::Path;
 use toml::Spanned;
 
-const BUILTIN: [(&str, &str); 11] = [
+const BUILTIN: [(&str, &str); 13] = [
     ("demo", include_str!("../../../assets/scenarios/demo.toml")),
     (
         "still",
@@ -49,6 +49,14 @@ const BUILTIN: [(&str, &str); 11] = [
         include_str!("../../../assets/scenarios/drive.toml"),
     ),
     ("foot", include_str!("../../../assets/scenarios/foot.toml")),
+    (
+        "multipos",
+        include_str!("../../../assets/scenarios/multipos.toml"),
+    ),
+    (
+        "turntable",
+        include_str!("../../../assets/scenarios/turntable.toml"),
+    ),
 ];
 
 /// The text of a built-in scenario.
@@ -128,6 +136,7 @@ enum FileMotion {
     Walk,
     Drive,
     Foot,
+    Spin,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -167,6 +176,9 @@ struct FileSegment {
     turn_deg: Option<f64>,
     stance_fraction: Option<f64>,
     lift_m: Option<f64>,
+    // spin (a rate table)
+    rate_dps: Option<f64>,
+    ramp_s: Option<f64>,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -244,6 +256,13 @@ pub fn parse(text: &str, file: &str) -> Result<Scenario> {
         if s.motion != FileMotion::Foot {
             misplaced(&foot_fields)?;
         }
+        let spin_fields = [
+            ("rate_dps", s.rate_dps.is_some()),
+            ("ramp_s", s.ramp_s.is_some()),
+        ];
+        if s.motion != FileMotion::Spin {
+            misplaced(&spin_fields)?;
+        }
         match s.motion {
             FileMotion::Walk => {}
             // A drive has a speed, but no steps.
@@ -251,6 +270,11 @@ pub fn parse(text: &str, file: &str) -> Result<Scenario> {
             _ => misplaced(&walk_fields)?,
         }
         let motion = match s.motion {
+            FileMotion::Spin => {
+                misplaced(&move_fields)?;
+                misplaced(&swing_fields)?;
+                spin_motion(&at, s)?
+            }
             FileMotion::Foot => {
                 // The foot's pitch is its own (pitch_deg: its amplitude), not a pose to move to.
                 misplaced(&[move_fields[0], move_fields[2], move_fields[3]])?;
@@ -547,6 +571,28 @@ fn foot_motion(at: &TablePlace, s: &FileSegment) -> Result<Motion> {
     })
 }
 
+/// A rate table's turn, checked: a rate a table turns at, and ramps that fit the segment.
+fn spin_motion(at: &TablePlace, s: &FileSegment) -> Result<Motion> {
+    let rate_dps = s
+        .rate_dps
+        .ok_or_else(|| anyhow!("{at}: a spin needs rate_dps (°/s about the vertical)"))?;
+    if !(rate_dps.is_finite() && rate_dps.abs() <= 2000.0) {
+        bail!("{}: rate_dps must be within ±2000 °/s", at.key("rate_dps"));
+    }
+    let ramp_s = s.ramp_s.unwrap_or(1.0);
+    if !(ramp_s > 0.0 && 2.0 * ramp_s < s.duration_s) {
+        bail!(
+            "{}: ramp_s must be positive and leave a steady turn (under half of duration_s)",
+            at.key(if s.ramp_s.is_some() {
+                "ramp_s"
+            } else {
+                "duration_s"
+            })
+        );
+    }
+    Ok(Motion::Spin { rate_dps, ramp_s })
+}
+
 /// The amplitude and period a periodic motion needs, checked.
 fn periodic(
     at: &TablePlace,
@@ -580,6 +626,7 @@ fn motion_name(m: FileMotion) -> &'static str {
         FileMotion::Walk => "walk",
         FileMotion::Drive => "drive",
         FileMotion::Foot => "foot",
+        FileMotion::Spin => "spin",
     }
 }
 

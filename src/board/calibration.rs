@@ -1,0 +1,386 @@
+//! A board unit's calibration, stored in its board file (the seed's "factory calibration"
+//! kept with the platform, §7.3.3): what `lowcost-ins calibrate` fits and the navigation's
+//! sensor model applies after the nominal ticks → SI conversion.
+//!
+//! Per triad (accelerometers, gyros): `true = correction · (raw − zero_offset)`, where raw is
+//! the nominal reading and `correction` undoes the sensitivity errors and the axes'
+//! misalignment at once (its diagonal ≈ 1/(1 + sensitivity error), its off-diagonal terms the
+//! axes' tilts). Per channel, a temperature model of the zero offset: a polynomial in
+//! (T − 25 °C) plus a term in the board temperature's rate of change (the ENC03's, seed §6.5).
+//!
+//! In the file the tables `[calibration.accel]`, `[calibration.gyro]` and
+//! `[calibration.temperature.<channel>]` follow a marker line that `calibrate` writes; what
+//! stands before it is the board's description, whose hash (`board_hash`) every table records:
+//! a calibration fitted on one board description is refused on another. Figures are in the
+//! board file's units (g, °/s), each with its uncertainty and the recording it came from.
+
+use crate::board::{CHANNELS, Channel};
+use crate::recording::BoardRef;
+use anyhow::{Result, bail};
+use nalgebra::{Matrix3, Vector3};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+/// The line after which a board file holds its calibration (written by `calibrate`).
+pub const MARKER: &str =
+    "# ==== calibration of this board unit (written by `lowcost-ins calibrate`) ====";
+
+/// The description part of a board file's text: everything before the calibration marker,
+/// ending in one newline (as the file did before `calibrate` added to it).
+pub fn description_text(text: &str) -> String {
+    let before = match text.find(MARKER) {
+        Some(at) => &text[..at],
+        None => text,
+    };
+    format!("{}\n", before.trim_end())
+}
+
+/// The hash of a board file's description part (what recordings name).
+pub fn description_hash(text: &str) -> String {
+    BoardRef::from_toml("", &description_text(text)).toml_hash
+}
+
+/// Whether a recording's board hash names this board file: its description (what a
+/// recording made before the calibration names) or its whole text (one made with it).
+pub fn names_board(recorded_hash: &str, text: &str) -> bool {
+    recorded_hash == description_hash(text)
+        || recorded_hash == BoardRef::from_toml("", text).toml_hash
+}
+
+/// One triad's fitted model, SI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TriadCalibration {
+    pub zero_offset_si: Vector3<f64>,
+    pub correction: Matrix3<f64>,
+    /// The board temperature the zero offsets were found at, °C (None: no temperature
+    /// channel), for a temperature model to start from.
+    pub temp_c: Option<f64>,
+}
+
+impl TriadCalibration {
+    pub fn identity() -> Self {
+        Self {
+            zero_offset_si: Vector3::zeros(),
+            correction: Matrix3::identity(),
+            temp_c: None,
+        }
+    }
+
+    /// The corrected vector of a nominal reading.
+    pub fn apply(&self, raw_si: &Vector3<f64>) -> Vector3<f64> {
+        self.correction * (raw_si - self.zero_offset_si)
+    }
+}
+
+/// One channel's zero offset against temperature, SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TemperatureModel {
+    /// Coefficients of (T − 25 °C)ᵏ, k = 0, 1, …: SI unit per °Cᵏ.
+    pub coefficients_si: Vec<f64>,
+    /// Per °C/s of the board temperature's rate of change.
+    pub rate_coefficient_si_per_c_s: f64,
+}
+
+impl TemperatureModel {
+    /// The zero offset at `temp_c` changing at `rate_c_s`.
+    pub fn zero_si(&self, temp_c: f64, rate_c_s: f64) -> f64 {
+        let x = temp_c - crate::source::sim::errors::TEMP_REFERENCE_C;
+        self.coefficients_si
+            .iter()
+            .rev()
+            .fold(0.0, |acc, &c| acc * x + c)
+            + self.rate_coefficient_si_per_c_s * rate_c_s
+    }
+}
+
+/// The board temperature's rate of change, estimated causally from the noisy, quantised
+/// temperature channel: two cascaded exponential smoothers of time constant τ, whose
+/// difference over τ is the slope of a ramp (the first lags a ramp by τ·rate, the second by
+/// 2τ·rate). τ = 20 s (chosen): the AD780's 0.02 °C/√Hz then gives about 2·10⁻⁴ °C/s of rate
+/// noise — 0.01 °/s on the ENC03's 1 (°/s)/(°C/min), a tenth of its bias instability — at
+/// the price of a lag of about 2τ (a τ of 2 s follows a chamber's swings better, but its
+/// 0.3 °/s of noise on the ENC03 would integrate to degrees a minute at rest). The fit finds
+/// the coefficient from a centred, lag-free slope (`calibrate::temperature`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TemperatureRate {
+    state: Option<(f64, f64, f64)>,
+}
+
+/// τ of [`TemperatureRate`], s.
+pub const TEMPERATURE_RATE_TAU_S: f64 = 20.0;
+
+impl TemperatureRate {
+    /// Add a reading at `t_s`; the rate estimate after it, °C/s (0 at the first).
+    pub fn update(&mut self, t_s: f64, temp_c: f64) -> f64 {
+        if !temp_c.is_finite() {
+            return self.rate_c_s();
+        }
+        let Some((t_last, e1, e2)) = self.state else {
+            self.state = Some((t_s, temp_c, temp_c));
+            return 0.0;
+        };
+        let dt = (t_s - t_last).max(0.0);
+        let a = 1.0 - (-dt / TEMPERATURE_RATE_TAU_S).exp();
+        let e1 = e1 + a * (temp_c - e1);
+        let e2 = e2 + a * (e1 - e2);
+        self.state = Some((t_s, e1, e2));
+        self.rate_c_s()
+    }
+
+    pub fn rate_c_s(&self) -> f64 {
+        self.state
+            .map_or(0.0, |(_, e1, e2)| (e1 - e2) / TEMPERATURE_RATE_TAU_S)
+    }
+}
+
+/// What a board file's calibration holds.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Calibration {
+    pub accel: Option<TriadCalibration>,
+    pub gyro: Option<TriadCalibration>,
+    /// By record order (ax … wz); the temperature channel has none.
+    pub temperature: [Option<TemperatureModel>; 6],
+    /// The simulated unit (seed) the calibration was fitted on, if it was.
+    pub sim_seed: Option<u64>,
+}
+
+impl Calibration {
+    pub fn is_empty(&self) -> bool {
+        self.accel.is_none() && self.gyro.is_none() && self.temperature.iter().all(Option::is_none)
+    }
+
+    /// Whether any channel's model uses the temperature's rate of change.
+    pub fn uses_temperature_rate(&self) -> bool {
+        self.temperature
+            .iter()
+            .flatten()
+            .any(|m| m.rate_coefficient_si_per_c_s != 0.0)
+    }
+}
+
+/// Where a fit came from, as each table records it.
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct FileProvenance {
+    pub fitted_from: String,
+    pub board_hash: String,
+    /// The simulator's seed, for a simulated unit.
+    pub sim_seed: Option<u64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct FileTriad {
+    #[serde(flatten)]
+    provenance: FileProvenance,
+    zero_offset: [f64; 3],
+    #[allow(dead_code)] // recorded for the reader; the navigation uses the values
+    zero_offset_sigma: [f64; 3],
+    correction: [[f64; 3]; 3],
+    #[allow(dead_code)]
+    correction_sigma: [[f64; 3]; 3],
+    /// Mean board temperature of the recording, °C (absent without a temperature channel).
+    temperature_c: Option<f64>,
+    #[allow(dead_code)]
+    residual_rms: f64,
+    #[allow(dead_code)]
+    windows: u32,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct FileTemperature {
+    #[serde(flatten)]
+    provenance: FileProvenance,
+    /// Coefficients of (T − 25 °C)ᵏ, lowest first, in the part's unit per °Cᵏ.
+    coefficients: Vec<f64>,
+    #[allow(dead_code)]
+    coefficients_sigma: Vec<f64>,
+    /// Part's unit per (°C/min).
+    #[serde(default)]
+    rate_coefficient: f64,
+    #[allow(dead_code)]
+    held_out_rms: f64,
+    #[allow(dead_code)]
+    uncompensated_rms: f64,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct FileCalibration {
+    accel: Option<FileTriad>,
+    gyro: Option<FileTriad>,
+    #[serde(default)]
+    temperature: BTreeMap<String, FileTemperature>,
+}
+
+impl FileCalibration {
+    /// Into SI, checked against the description it sits in (`text`, the whole file).
+    pub(crate) fn into_calibration(self, text: &str, file: &str) -> Result<Calibration> {
+        let hash = description_hash(text);
+        let mut seeds = Vec::new();
+        let mut check = |table: &str, p: &FileProvenance| -> Result<()> {
+            if p.board_hash != hash {
+                bail!(
+                    "{file}: [calibration.{table}] was fitted on the board description {} \
+                     ('{}'), but this file's description is {hash}: the board changed after \
+                     the calibration — fit it again (`lowcost-ins calibrate`)",
+                    p.board_hash,
+                    p.fitted_from
+                );
+            }
+            seeds.push((table.to_string(), p.sim_seed));
+            Ok(())
+        };
+        let g = crate::consts::STANDARD_GRAVITY_M_S2;
+        let deg = std::f64::consts::PI / 180.0;
+        let triad = |t: &FileTriad, si: f64| -> Result<TriadCalibration> {
+            let c = Matrix3::from_fn(|i, j| t.correction[i][j]);
+            let finite =
+                t.zero_offset.iter().all(|v| v.is_finite()) && c.iter().all(|v| v.is_finite());
+            if !finite || c.determinant().abs() < 0.5 {
+                bail!("{file}: a calibration's correction must be finite and near the identity");
+            }
+            Ok(TriadCalibration {
+                zero_offset_si: Vector3::from(t.zero_offset) * si,
+                correction: c,
+                temp_c: t.temperature_c.filter(|t| t.is_finite()),
+            })
+        };
+        let mut cal = Calibration::default();
+        if let Some(t) = &self.accel {
+            check("accel", &t.provenance)?;
+            cal.accel = Some(triad(t, g)?);
+        }
+        if let Some(t) = &self.gyro {
+            check("gyro", &t.provenance)?;
+            cal.gyro = Some(triad(t, deg)?);
+        }
+        for (name, t) in &self.temperature {
+            let Some(ch) = CHANNELS
+                .iter()
+                .copied()
+                .find(|c| c.name() == name && *c != Channel::Temp)
+            else {
+                bail!(
+                    "{file}: [calibration.temperature.{name}]: no such motion channel (ax, ay, az, wx, wy, wz)"
+                );
+            };
+            check(&format!("temperature.{name}"), &t.provenance)?;
+            let si = if ch.index() < 3 { g } else { deg };
+            if t.coefficients.is_empty() || t.coefficients.iter().any(|c| !c.is_finite()) {
+                bail!("{file}: [calibration.temperature.{name}] needs finite coefficients");
+            }
+            // Per °C/min in the file; per °C/s inside.
+            cal.temperature[ch.index()] = Some(TemperatureModel {
+                coefficients_si: t.coefficients.iter().map(|c| c * si).collect(),
+                rate_coefficient_si_per_c_s: t.rate_coefficient * si * 60.0,
+            });
+        }
+        // One unit per file: tables from different simulated units would mix two boards.
+        let mut units = seeds.iter().map(|(_, s)| *s);
+        if let Some(first) = units.next()
+            && units.any(|s| s != first)
+        {
+            bail!(
+                "{file}: the calibration tables come from different units: {}",
+                seeds
+                    .iter()
+                    .map(|(t, s)| format!(
+                        "{t} from {}",
+                        s.map_or("a recording".to_string(), |s| format!("seed {s}"))
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+        cal.sim_seed = seeds.first().and_then(|(_, s)| *s);
+        Ok(cal)
+    }
+}
+
+/// Format a float for the file: enough digits to round-trip what a fit can tell.
+pub fn num(v: f64) -> String {
+    format!("{v:.6e}")
+}
+
+/// `[a, b, c]`.
+pub fn list(values: &[f64]) -> String {
+    format!(
+        "[{}]",
+        values
+            .iter()
+            .map(|&v| num(v))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )
+}
+
+/// Replace (or add) one calibration table in a board file's text: the description stays as
+/// it is, the marker follows it, then the other tables as they were and this one.
+pub fn with_table(text: &str, table: &str, body: &str) -> String {
+    let description = description_text(text);
+    let old = text.find(MARKER).map_or("", |at| &text[at..]);
+    let header = format!("[{table}]");
+    // Split the calibration part into tables (each from its header to the next header).
+    let mut kept = String::new();
+    let mut skipping = false;
+    for line in old.lines() {
+        if line.starts_with(MARKER) {
+            continue;
+        }
+        if line.starts_with('[') {
+            skipping = line.trim() == header;
+        }
+        if !skipping {
+            kept.push_str(line);
+            kept.push('\n');
+        }
+    }
+    let mut out = description.trim_end().to_string();
+    out.push_str("\n\n");
+    out.push_str(MARKER);
+    out.push('\n');
+    let kept = kept.trim();
+    if !kept.is_empty() {
+        out.push('\n');
+        out.push_str(kept);
+        out.push('\n');
+    }
+    out.push('\n');
+    out.push_str(&header);
+    out.push('\n');
+    out.push_str(body.trim_end());
+    out.push('\n');
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_table_is_replaced_and_the_description_kept() {
+        let base = "[board]\nname = \"x\"\n";
+        let one = with_table(base, "calibration.accel", "a = 1\n");
+        assert!(one.starts_with(base.trim_end()));
+        assert_eq!(description_text(&one).trim_end(), base.trim_end());
+        let two = with_table(&one, "calibration.gyro", "b = 2\n");
+        let three = with_table(&two, "calibration.accel", "a = 3\n");
+        assert!(three.contains("[calibration.gyro]\nb = 2"), "{three}");
+        assert!(three.contains("[calibration.accel]\na = 3"), "{three}");
+        assert!(!three.contains("a = 1"), "{three}");
+        assert_eq!(three.matches(MARKER).count(), 1);
+        assert_eq!(description_hash(&three), description_hash(base));
+    }
+
+    #[test]
+    fn a_temperature_model_is_a_polynomial_about_25_c_plus_a_rate_term() {
+        let m = TemperatureModel {
+            coefficients_si: vec![1.0, 0.5, 0.25],
+            rate_coefficient_si_per_c_s: 10.0,
+        };
+        // x = 2: 1 + 1 + 1 = 3, plus 10·0.1.
+        assert!((m.zero_si(27.0, 0.1) - 4.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,268 @@
+//! `calibrate check`: the whole calibration run on simulated board units and checked against
+//! their truth (issue 12's recovery test). For each seed (one board unit, its errors drawn
+//! from the board file): the multi-position, rate-table and chamber runs are simulated, each
+//! fit made as a user's `calibrate` would, and then
+//!
+//! - every fitted figure compared with the unit's true one, in units of its stated
+//!   uncertainty (for the zero offsets that includes the bias instability: the zero a fit
+//!   finds is the zero plus the wander at the time, which no fit can split);
+//! - the chamber models compared with the unit's true temperature effect (the same run with
+//!   the wander off), as the residual against the uncompensated spread;
+//! - the seed's static drift test (Table 4: Null, Initialize, 60 s without feedback at
+//!   300 Hz) run on the calibrated and the uncalibrated board.
+
+use super::{accel, gyro, temperature, windows};
+use crate::app::Board;
+use crate::board::calibration::with_table;
+use crate::board::{BoardDescription, Channel};
+use crate::drift::{Experiment, in_parallel};
+use crate::series::Series;
+use anyhow::{Result, anyhow};
+use std::sync::Arc;
+
+/// What calibrating one simulated unit gave.
+pub struct UnitCalibration {
+    pub seed: u64,
+    pub board: Board,
+    pub accel: accel::AccelFit,
+    pub gyro: gyro::GyroFit,
+    pub temperature: Vec<temperature::TemperatureFit>,
+    /// Per motion channel: (uncompensated, residual) rms of the true temperature effect.
+    pub chamber: [(f64, f64); 6],
+}
+
+/// The rates the calibration runs are simulated at (the chamber slowly: its zeros change over
+/// minutes; the seed sampled them at 1 Hz).
+const MULTIPOS_HZ: f64 = 150.0;
+const TURNTABLE_HZ: f64 = 300.0;
+const CHAMBER_HZ: f64 = 10.0;
+
+fn simulate(
+    board: &Board,
+    scenario: &str,
+    rate_hz: f64,
+    seed: u64,
+    wander: bool,
+) -> Result<Series> {
+    use crate::source::sim::errors::ErrorSwitches;
+    let scenario = crate::source::sim::scenario::Scenario::resolve(scenario)?;
+    let errors = if wander {
+        ErrorSwitches::default()
+    } else {
+        ErrorSwitches::default().without_wander()
+    };
+    let mut sim = crate::source::sim::SimBoard::new(
+        board.description.clone(),
+        crate::source::sim::SimConfig {
+            duration_s: scenario.duration_s(),
+            scenario,
+            rate_hz,
+            seed,
+            powered_before_s: crate::source::sim::DEFAULT_POWERED_BEFORE_S,
+            errors,
+            feedback: false,
+        },
+    );
+    let mut s = Series::read_with_truth(&mut sim, Some(board.clone()))?;
+    s.sim_seed = Some(seed);
+    Ok(s)
+}
+
+fn reparse(text: String) -> Result<Board> {
+    let description = BoardDescription::parse(&text, "the calibrated board")?;
+    Ok(Board {
+        description,
+        toml: text,
+    })
+}
+
+/// Calibrate one simulated unit of `base` as a user would: accel, then gyro, then
+/// temperature, each run read with the board file the last step wrote.
+pub fn calibrate_unit(base: &Board, seed: u64) -> Result<UnitCalibration> {
+    let multipos = simulate(base, "multipos", MULTIPOS_HZ, seed, true)?;
+    let accel = accel::fit(
+        &windows::still_windows(&multipos),
+        crate::consts::STANDARD_GRAVITY_M_S2,
+    )?;
+    let board = reparse(with_table(
+        &base.toml,
+        "calibration.accel",
+        &super::accel_table(&multipos, &accel),
+    ))?;
+    let turntable = simulate(&board, "turntable", TURNTABLE_HZ, seed, true)?;
+    let table = crate::source::sim::scenario::Scenario::resolve("turntable")?;
+    let gyro = gyro::fit(&gyro::rate_windows(&turntable, &table)?)?;
+    let board = reparse(with_table(
+        &board.toml,
+        "calibration.gyro",
+        &super::gyro_table(&turntable, &gyro),
+    ))?;
+    let chamber = simulate(&board, "chamber", CHAMBER_HZ, seed, true)?;
+    let temps = temperature::fit(&chamber)?;
+    let mut text = board.toml.clone();
+    for f in &temps {
+        text = with_table(
+            &text,
+            &format!("calibration.temperature.{}", f.channel),
+            &super::temperature_table(&chamber, f),
+        );
+    }
+    let board = reparse(text)?;
+    let truth = simulate(&board, "chamber", CHAMBER_HZ, seed, false)?;
+    let recovery = temperature::recovery(&chamber, &truth, &temps);
+    Ok(UnitCalibration {
+        seed,
+        board,
+        accel,
+        gyro,
+        temperature: temps,
+        chamber: recovery,
+    })
+}
+
+/// One unit's check: fitted against true, and Table 4 before and after.
+pub struct UnitCheck {
+    pub seed: u64,
+    /// Largest |fitted − true| / uncertainty over the accelerometer and the gyro figures.
+    pub accel_worst_sigma: f64,
+    pub gyro_worst_sigma: f64,
+    /// Smallest uncompensated/residual ratio over the six channels, and the channel.
+    pub chamber_worst: (f64, &'static str),
+    /// Table 4 at 60 s: (tilt °, heading °), uncalibrated and calibrated.
+    pub table4_before: (f64, f64),
+    pub table4_after: (f64, f64),
+}
+
+pub fn check_unit(base: &Board, seed: u64) -> Result<UnitCheck> {
+    let cal = calibrate_unit(base, seed)?;
+    let e = crate::source::sim::unit_errors(&base.description, seed);
+    let part = |ch: Channel| base.description.part_errors(ch).bias_instability_si;
+    // The accelerometers: zero offsets (σ with the wander) and the metric LᵀL, which a
+    // rotation of the triad leaves alone.
+    let t_accel = cal
+        .board
+        .description
+        .spec
+        .calibration
+        .accel
+        .and_then(|a| a.temp_c)
+        .unwrap_or(25.0);
+    let (z_true, c_true) = super::true_triad(&e, Channel::Ax, t_accel);
+    let mut accel_worst: f64 = 0.0;
+    for k in 0..3 {
+        let s = cal.accel.zero_offset_sigma_m_s2[k].hypot(part(crate::board::CHANNELS[k]));
+        accel_worst = accel_worst.max((cal.accel.zero_offset_m_s2[k] - z_true[k]).abs() / s);
+    }
+    let m_fit = cal.accel.correction.transpose() * cal.accel.correction;
+    let m_true = c_true.transpose() * c_true;
+    for i in 0..3 {
+        // d(LᵀL)ᵢᵢ ≈ 2·dLᵢᵢ: twice the diagonal's σ.
+        let s = 2.0 * cal.accel.correction_sigma[(i, i)];
+        accel_worst = accel_worst.max((m_fit[(i, i)] - m_true[(i, i)]).abs() / s);
+    }
+    let t_gyro = cal
+        .board
+        .description
+        .spec
+        .calibration
+        .gyro
+        .and_then(|g| g.temp_c)
+        .unwrap_or(25.0);
+    let (zg_true, cg_true) = super::true_triad(&e, Channel::Wx, t_gyro);
+    let mut gyro_worst: f64 = 0.0;
+    for k in 0..3 {
+        let ch = crate::board::CHANNELS[3 + k];
+        // The zero drifts with the board's warm-up during the table run: its temperature
+        // coefficient times the run's temperature spread adds to the uncertainty.
+        let s = cal.gyro.zero_offset_sigma_rad_s[k].hypot(part(ch));
+        gyro_worst = gyro_worst.max((cal.gyro.zero_offset_rad_s[k] - zg_true[k]).abs() / s);
+        for j in 0..3 {
+            // Sensitivity and axes: K⁻¹ against the true correction, with the ENV05's and
+            // ENC03's nonlinearity bending the response by up to 0.1 % at the table's rates.
+            let s = cal.gyro.correction_sigma[(k, j)].hypot(1e-3);
+            gyro_worst = gyro_worst.max((cal.gyro.correction[(k, j)] - cg_true[(k, j)]).abs() / s);
+        }
+    }
+    let names = ["ax", "ay", "az", "wx", "wy", "wz"];
+    let chamber_worst = cal
+        .chamber
+        .iter()
+        .zip(names)
+        .map(|(&(u, r), n)| (u / r.max(1e-300), n))
+        .fold((f64::MAX, ""), |a, b| if b.0 < a.0 { b } else { a });
+    let table4 = |board: &BoardDescription| -> Result<(f64, f64)> {
+        let r = Experiment::on(Arc::new(board.clone()), "still", 300.0, false).run(seed)?;
+        Ok((r.tilt_deg[1], r.heading_deg[1]))
+    };
+    Ok(UnitCheck {
+        seed,
+        accel_worst_sigma: accel_worst,
+        gyro_worst_sigma: gyro_worst,
+        chamber_worst,
+        table4_before: table4(&base.description)?,
+        table4_after: table4(&cal.board.description)?,
+    })
+}
+
+/// `calibrate check`: over seeds, printed.
+pub fn run(board: Option<&std::path::Path>, seeds: u64) -> Result<()> {
+    let base = crate::app::board(board)?;
+    if base.description.spec.calibration != Default::default() {
+        return Err(anyhow!(
+            "calibrate check starts from an uncalibrated board file; this one has a calibration"
+        ));
+    }
+    let list: Vec<u64> = (1..=seeds).collect();
+    let checks = in_parallel(&list, |seed| check_unit(&base, seed))?;
+    println!(
+        "Calibration of {} simulated units of {} (multipos at {MULTIPOS_HZ} Hz, turntable at {TURNTABLE_HZ} Hz, chamber at {CHAMBER_HZ} Hz)",
+        checks.len(),
+        base.description.name
+    );
+    println!(
+        "  seed  accel worst  gyro worst  chamber worst      Table 4 tilt / heading, 60 s, 300 Hz: uncalibrated → calibrated"
+    );
+    for c in &checks {
+        println!(
+            "  {:4}  {:8.2} σ  {:8.2} σ  ×{:6.1} ({})     {:6.2}° / {:5.2}° → {:6.2}° / {:5.2}°",
+            c.seed,
+            c.accel_worst_sigma,
+            c.gyro_worst_sigma,
+            c.chamber_worst.0,
+            c.chamber_worst.1,
+            c.table4_before.0,
+            c.table4_before.1,
+            c.table4_after.0,
+            c.table4_after.1
+        );
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let tilt_before = median(checks.iter().map(|c| c.table4_before.0).collect());
+    let tilt_after = median(checks.iter().map(|c| c.table4_after.0).collect());
+    let head_before = median(checks.iter().map(|c| c.table4_before.1).collect());
+    let head_after = median(checks.iter().map(|c| c.table4_after.1).collect());
+    println!(
+        "  medians: Table 4 tilt {tilt_before:.2}° → {tilt_after:.2}° (×{:.2}), heading {head_before:.2}° → {head_after:.2}° (×{:.2})",
+        tilt_before / tilt_after,
+        head_before / head_after
+    );
+    println!(
+        "  worst over units: accel {:.2} σ, gyro {:.2} σ, chamber ×{:.1}",
+        checks
+            .iter()
+            .map(|c| c.accel_worst_sigma)
+            .fold(0.0, f64::max),
+        checks
+            .iter()
+            .map(|c| c.gyro_worst_sigma)
+            .fold(0.0, f64::max),
+        checks
+            .iter()
+            .map(|c| c.chamber_worst.0)
+            .fold(f64::MAX, f64::min)
+    );
+    Ok(())
+}

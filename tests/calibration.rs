@@ -1,0 +1,322 @@
+//! The calibration end to end (issue 12, items 1, 2 and 5): simulated board units calibrated
+//! as a user would (`calibrate accel`, `gyro`, `temperature`), the fits checked against the
+//! units' truth, and the refusals a user meets with data that cannot determine a fit.
+
+use lowcost_ins::app::board;
+use lowcost_ins::calibrate::check;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_lowcost-ins"))
+}
+
+/// Run the program; (success, stdout, stderr).
+fn run(args: &[&str]) -> (bool, String, String) {
+    let out = bin().args(args).output().unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn simulated_units_are_recovered_within_their_stated_uncertainty() {
+    let base = board(None).unwrap();
+    for seed in [1, 2, 3] {
+        let c = check::check_unit(&base, seed).unwrap();
+        // Every accelerometer figure within 3 σ (the zero's σ with the bias wander in it).
+        assert!(
+            c.accel_worst_sigma < 3.0,
+            "seed {seed}: accel {:.2} σ",
+            c.accel_worst_sigma
+        );
+        // Gyros: the zero drifts with the board's warm-up during the table run, which the
+        // fit's σ does not see; 5 σ.
+        assert!(
+            c.gyro_worst_sigma < 5.0,
+            "seed {seed}: gyro {:.2} σ",
+            c.gyro_worst_sigma
+        );
+        // The chamber models follow the true temperature effect at least 4× better than no
+        // model (the accelerometers' 2.25 mg bias wander over a 2-hour run limits the fit;
+        // the gyros reach 20–40×: see README, "Calibration").
+        assert!(
+            c.chamber_worst.0 > 4.0,
+            "seed {seed}: chamber ×{:.1} on {}",
+            c.chamber_worst.0,
+            c.chamber_worst.1
+        );
+        assert!(c.table4_after.0.is_finite() && c.table4_after.1.is_finite());
+    }
+}
+
+#[test]
+fn the_three_fits_chain_into_one_board_file_the_navigation_reads() {
+    let dir = std::env::temp_dir().join(format!("lowcost-cal-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let a = dir.join("a.toml");
+    let g = dir.join("g.toml");
+    let t = dir.join("t.toml");
+    let (ok, out, err) = run(&[
+        "calibrate",
+        "accel",
+        "--scenario",
+        "multipos",
+        "--seed",
+        "4",
+        "--rate",
+        "150",
+        "--board-out",
+        a.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("18 still windows"), "{out}");
+    let (ok, out, err) = run(&[
+        "calibrate",
+        "gyro",
+        "--scenario",
+        "turntable",
+        "--seed",
+        "4",
+        "--board",
+        a.to_str().unwrap(),
+        "--board-out",
+        g.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("windows of known rate"), "{out}");
+    let (ok, _, err) = run(&[
+        "calibrate",
+        "temperature",
+        "--scenario",
+        "chamber",
+        "--rate",
+        "10",
+        "--seed",
+        "4",
+        "--board",
+        g.to_str().unwrap(),
+        "--board-out",
+        t.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let text = std::fs::read_to_string(&t).unwrap();
+    for table in [
+        "[calibration.accel]",
+        "[calibration.gyro]",
+        "[calibration.temperature.wx]",
+    ] {
+        assert_eq!(text.matches(table).count(), 1, "{table} in\n{text}");
+    }
+    let cal = lowcost_ins::board::BoardDescription::load(&t)
+        .unwrap()
+        .spec
+        .calibration;
+    assert!(cal.accel.is_some() && cal.gyro.is_some() && cal.uses_temperature_rate());
+    assert_eq!(cal.sim_seed, Some(4));
+    // The navigation runs with it on its unit, and refuses it on another.
+    let rrd = dir.join("run.rrd");
+    let (ok, _, err) = run(&[
+        "--scenario",
+        "still",
+        "--duration",
+        "30",
+        "--seed",
+        "4",
+        "--board",
+        t.to_str().unwrap(),
+        "--save",
+        rrd.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = run(&[
+        "--scenario",
+        "still",
+        "--duration",
+        "30",
+        "--seed",
+        "5",
+        "--board",
+        t.to_str().unwrap(),
+        "--save",
+        rrd.to_str().unwrap(),
+    ]);
+    assert!(
+        !ok && err.contains("fitted on the simulated unit of seed 4"),
+        "{err}"
+    );
+    // A board file whose description changed after the calibration is refused.
+    let edited = text.replacen("gain = 2.2 ", "gain = 2.3 ", 1);
+    assert_ne!(edited, text);
+    let e = dir.join("edited.toml");
+    std::fs::write(&e, edited).unwrap();
+    let (ok, _, err) = run(&[
+        "--scenario",
+        "still",
+        "--seed",
+        "4",
+        "--board",
+        e.to_str().unwrap(),
+        "--duration",
+        "5",
+        "--save",
+        rrd.to_str().unwrap(),
+    ]);
+    assert!(
+        !ok && err.contains("the board changed after the calibration"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_recording_made_on_another_board_refuses_the_calibration() {
+    let dir = std::env::temp_dir().join(format!("lowcost-cal-wrong-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let a = dir.join("a.toml");
+    let (ok, _, err) = run(&[
+        "calibrate",
+        "accel",
+        "--scenario",
+        "multipos",
+        "--seed",
+        "2",
+        "--rate",
+        "150",
+        "--board-out",
+        a.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    // A recording of the consumer IMU, replayed with the seed board's calibration.
+    let rec = dir.join("icm.lcr");
+    let (ok, _, err) = run(&[
+        "record",
+        rec.to_str().unwrap(),
+        "--scenario",
+        "still",
+        "--board",
+        "icm42688",
+        "--duration",
+        "3",
+        "--seed",
+        "2",
+    ]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = run(&[
+        "replay",
+        rec.to_str().unwrap(),
+        "--board",
+        a.to_str().unwrap(),
+        "--save",
+        dir.join("r.rrd").to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("another board's calibration"), "{err}");
+    // The same seed board's recording of another unit.
+    let rec = dir.join("seed3.lcr");
+    let (ok, _, err) = run(&[
+        "record",
+        rec.to_str().unwrap(),
+        "--scenario",
+        "still",
+        "--duration",
+        "3",
+        "--seed",
+        "3",
+    ]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = run(&[
+        "replay",
+        rec.to_str().unwrap(),
+        "--board",
+        a.to_str().unwrap(),
+        "--save",
+        dir.join("r.rrd").to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("fitted on seed 2"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn data_that_cannot_determine_a_fit_is_refused_with_the_reason() {
+    // A board that only ever lay level: no scale from offset.
+    let (ok, _, err) = run(&["calibrate", "accel", "--scenario", "still", "--rate", "100"]);
+    assert!(!ok, "accepted a level-only recording");
+    assert!(
+        err.contains("still windows found") || err.contains("never turn"),
+        "{err}"
+    );
+    // A board that never rests long enough: too few windows.
+    let (ok, _, err) = run(&[
+        "calibrate",
+        "accel",
+        "--scenario",
+        "circle70",
+        "--rate",
+        "100",
+    ]);
+    assert!(!ok && err.contains("orientations"), "{err}");
+    // A room-temperature run: no temperature span.
+    let (ok, _, err) = run(&[
+        "calibrate",
+        "temperature",
+        "--scenario",
+        "still",
+        "--rate",
+        "10",
+        "--duration",
+        "900",
+    ]);
+    assert!(!ok && err.contains("spans"), "{err}");
+    // A recording that is not the table's.
+    let (ok, _, err) = run(&[
+        "calibrate",
+        "gyro",
+        "--scenario",
+        "multipos",
+        "--rate",
+        "100",
+    ]);
+    assert!(
+        !ok && (err.contains("ends at")
+            || err.contains("should turn")
+            || err.contains("never settles")),
+        "{err}"
+    );
+    // Nothing to read.
+    let (ok, _, err) = run(&["calibrate", "accel"]);
+    assert!(!ok && err.contains("say what to analyse"), "{err}");
+}
+
+#[test]
+fn a_log_with_nan_samples_names_the_line_it_skips() {
+    let dir = std::env::temp_dir().join(format!("lowcost-cal-nan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let log = dir.join("imu.csv");
+    let mut text = String::from("t,gx,gy,gz,ax,ay,az\n");
+    for i in 0..200 {
+        let az = if i == 57 {
+            "nan".to_string()
+        } else {
+            "9.81".to_string()
+        };
+        text.push_str(&format!("{:.3},0,0,0,0,0,{az}\n", i as f64 * 0.01));
+    }
+    std::fs::write(&log, text).unwrap();
+    let (ok, _, err) = run(&[
+        "calibrate",
+        "accel",
+        log.to_str().unwrap(),
+        "--columns",
+        "time=1:s,gyro=2..4:rad/s,accel=5..7:m/s2,skip=1",
+    ]);
+    // The import skips the line and says so, naming it (a counted skip: the rest of the log
+    // is good); the fit then refuses a level board's log as it would any other.
+    assert!(!ok, "fitted a level board's log");
+    assert!(err.contains("imu.csv:59: NaN in accel z"), "{err}");
+    assert!(
+        err.contains("skipped 1 line(s) (1 NaN or infinite)"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
