@@ -130,6 +130,12 @@ impl Experiment {
                         out.position_m[next] = error_m.norm();
                         out.vertical_m[next] = error_m.z.abs();
                         next += 1;
+                        if next == READ_OUT_S.len() {
+                            // Nothing after the last read-out is looked at: the rest of the
+                            // scenario (the still one lasts 40 s longer) would be time spent for
+                            // nothing, and `drift --identify` runs these experiments many times.
+                            break;
+                        }
                     }
                 }
                 // The seed's experiments ran without GPS; other commands need nothing here.
