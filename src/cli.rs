@@ -103,6 +103,12 @@ pub struct DriftArgs {
     /// experiments rerun with other error figures, e.g. a bias instability you have measured.
     #[arg(long, value_name = "FILE.toml")]
     pub board: Option<PathBuf>,
+    /// Instead of the report: identify the accelerometers' bias instability from the seed's
+    /// Table 5 (one parameter fitted to its six cells, the same seeds for every candidate) and
+    /// print the fit, its uncertainty and the lines for the board file. About a minute with
+    /// the default seeds.
+    #[arg(long, conflicts_with = "save")]
+    pub identify: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -251,7 +251,7 @@ mod tests {
         // much must drift much further in position with levelling (that wander, integrated
         // twice, is most of it). Only the size changes, so the random draws stay the same.
         let loud = crate::board::description::SEED_BOARD_TOML
-            .replace("bias_instability = 2.25e-3", "bias_instability = 2.25e-2");
+            .replace("bias_instability = 5.83e-3", "bias_instability = 5.83e-2");
         assert_ne!(loud, crate::board::description::SEED_BOARD_TOML);
         let loud = Arc::new(BoardDescription::parse(&loud, "loud.toml").unwrap());
         let median_vertical = |experiment: Experiment| {

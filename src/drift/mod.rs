@@ -10,15 +10,22 @@
 //! - position: |estimated − true| position.
 //!
 //! The simulator's error model (`source::sim::errors`) takes its figures from the seed and the
-//! datasheets, never from these tables; the seed's "limited resolution" is its bias
-//! instability. The error budget switches each source off in turn and says, in one line
-//! computed from it, which source dominates and whether that agrees with the seed.
+//! datasheets, with one exception: no datasheet gives the ADXL210's in-run bias stability, so
+//! that one figure is identified from Table 5, the seed's own measurement of that part on that
+//! board (`drift --identify`, see [`identify`]). The report marks Table 5's six cells as fitted
+//! and counts Table 4 and the dynamic tests apart, as the validation that was not fitted. The
+//! seed's "limited resolution" is the bias instability. The error budget switches each source
+//! off in turn and says, in one line computed from it, which source dominates and whether that
+//! agrees with the seed.
 //!
-//! Parts: [`experiment`] runs one experiment over seeds, [`budget`] the error budget; this
-//! module prints the tables beside the seed's figures and writes the recordings.
+//! Parts: [`experiment`] runs one experiment over seeds, [`budget`] the error budget,
+//! [`identify`] the fit to Table 5 (its numerics in [`fit`]); this module prints the tables
+//! beside the seed's figures and writes the recordings.
 
 mod budget;
 mod experiment;
+mod fit;
+mod identify;
 
 pub use experiment::{DriftSample, Experiment, READ_OUT_S, in_parallel};
 
@@ -45,25 +52,86 @@ fn constant_bias_mg(z_m: f64) -> f64 {
     2.0 * z_m / (t_s * t_s) / crate::consts::STANDARD_GRAVITY_M_S2 * 1e3
 }
 
-/// The issue's fidelity target: every median of Tables 4 and 5 within a factor of 2.
+/// The seed's sample rates in Tables 4 and 5, Hz.
+const RATES_HZ: [f64; 3] = [150.0, 300.0, 500.0];
+
+/// Table 5: the position drift with levelling 30 s and 60 s after Initialize, m, the same at
+/// every rate.
+const TABLE5_M: [f64; 2] = [8.0, 40.0];
+
+/// The issue's fidelity target: every median within a factor of 2 of the seed's figure.
 const FIDELITY_FACTOR: f64 = 2.0;
 
-/// One line: how many cells meet the target, and which do not (with their ratios).
-fn fidelity_verdict(cells: &[(String, f64)]) -> String {
-    let outside: Vec<String> = cells
-        .iter()
-        .filter(|(_, r)| !(1.0 / FIDELITY_FACTOR..=FIDELITY_FACTOR).contains(r))
-        .map(|(label, r)| format!("{label} (×{r:.2})"))
-        .collect();
-    let within = cells.len() - outside.len();
-    let mut line = format!(
-        "Fidelity — medians within ×{FIDELITY_FACTOR} of the seed's Tables 4 and 5: {within} of {}",
-        cells.len()
-    );
-    if !outside.is_empty() {
-        line.push_str(&format!("; outside: {}", outside.join(", ")));
+/// What a cell is to the board's figures: the data a figure was fitted to, or a check that was
+/// not fitted (the validation). A fitted cell's agreement shows only that the fit worked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Role {
+    Validation,
+    Fitted,
+}
+
+/// One median of the report beside the seed's figure, for the fidelity line.
+#[derive(Debug, Clone)]
+struct Compared {
+    /// Where the seed's figure is: "Table 4", "Table 5", "dynamic".
+    table: &'static str,
+    label: String,
+    /// Median / the seed's figure.
+    ratio: f64,
+    role: Role,
+}
+
+impl Compared {
+    fn new(table: &'static str, label: String, ratio: f64, role: Role) -> Self {
+        Self {
+            table,
+            label,
+            ratio,
+            role,
+        }
     }
-    line
+}
+
+/// One line: per role (validation first), which tables it holds, how many cells meet the
+/// target, and which do not (with their ratios).
+fn fidelity_verdict(cells: &[Compared]) -> String {
+    let group = |role: Role| {
+        let of: Vec<&Compared> = cells.iter().filter(|c| c.role == role).collect();
+        if of.is_empty() {
+            return None;
+        }
+        let outside: Vec<String> = of
+            .iter()
+            .filter(|c| !(1.0 / FIDELITY_FACTOR..=FIDELITY_FACTOR).contains(&c.ratio))
+            .map(|c| format!("{} (×{:.2})", c.label, c.ratio))
+            .collect();
+        let mut tables: Vec<&str> = Vec::new();
+        for c in &of {
+            if !tables.contains(&c.table) {
+                tables.push(c.table);
+            }
+        }
+        let tables = tables.join(", ");
+        let name = match role {
+            Role::Validation => format!("validation, not fitted ({tables})"),
+            Role::Fitted => format!(
+                "fitted ({tables}: the accelerometers' bias instability is identified from it)"
+            ),
+        };
+        let mut part = format!("{name}: {} of {}", of.len() - outside.len(), of.len());
+        if !outside.is_empty() {
+            part.push_str(&format!(" — outside: {}", outside.join(", ")));
+        }
+        Some(part)
+    };
+    let parts: Vec<String> = [Role::Validation, Role::Fitted]
+        .into_iter()
+        .filter_map(group)
+        .collect();
+    format!(
+        "Fidelity — medians within ×{FIDELITY_FACTOR} of the seed's figures; {}",
+        parts.join("; ")
+    )
 }
 
 /// The seed's dynamic figures (§7.1.6): the tilt error of slow circling as a multiple of the
@@ -76,13 +144,24 @@ const DYNAMIC_RATES: [(usize, f64); 2] = [(0, 150.0), (2, 500.0)];
 pub fn run(args: &DriftArgs) -> Result<()> {
     // A board file with a mistake, or a directory that cannot be made, fails now, not after
     // the experiments.
-    let board = Arc::new(crate::app::board(args.board.as_deref())?.description);
+    let loaded = crate::app::board(args.board.as_deref())?;
+    // Table 5 was fitted on the seed's board; another board's figures are its own, and there
+    // its cells check them like the others.
+    let table5_role = if loaded.toml == crate::board::description::SEED_BOARD_TOML {
+        Role::Fitted
+    } else {
+        Role::Validation
+    };
+    let board = Arc::new(loaded.description);
     if let Some(dir) = &args.save {
         make_save_dir(dir)?;
     }
     let seeds: Vec<u64> = (1..=args.seeds).collect();
-    let rates = [150.0, 300.0, 500.0];
     let mechanisation = args.attitude.mechanisation();
+    if args.identify {
+        return identify::run(&board, seeds, mechanisation);
+    }
+    let rates = RATES_HZ;
     let experiment = |scenario, rate, feedback| {
         Experiment::on(board.clone(), scenario, rate, feedback).with_mechanisation(mechanisation)
     };
@@ -140,22 +219,42 @@ pub fn run(args: &DriftArgs) -> Result<()> {
             cells[2].0
         )?;
         for ((_, ratio), rate) in cells.iter().zip(rates) {
-            fidelity.push((format!("Table 4 {label} at {rate} Hz"), *ratio));
+            fidelity.push(Compared::new(
+                "Table 4",
+                format!("Table 4 {label} at {rate} Hz"),
+                *ratio,
+                Role::Validation,
+            ));
         }
     }
 
     // Table 5: static position with gravity levelling.
-    outln!("\nTable 5 — static position drift, gravity levelling on")?;
+    outln!(
+        "\nTable 5 — static position drift, gravity levelling on — {}",
+        match table5_role {
+            Role::Fitted =>
+                "FITTED: the ADXL210's bias instability is identified from these six cells \
+                 (drift --identify); Table 4 and the dynamic tests validate",
+            Role::Validation =>
+                "on the seed's board these six cells are fitted; this board's figures are its \
+                 own, so here they count as validation",
+        }
+    )?;
     outln!("{:16}  {:<42}{:<42}500 Hz", "", "150 Hz", "300 Hz")?;
     let mut rows = [Vec::new(), Vec::new()];
     let mut vertical_60s = Vec::new();
     for &rate in &rates {
         let runs = over_seeds(&seeds, &experiment("still", rate, true))?;
-        for (k, figure) in [(0, 8.0), (1, 40.0)] {
+        for (k, figure) in TABLE5_M.into_iter().enumerate() {
             let (text, ratio) = cell(runs.iter().map(|r| r.position_m[k]).collect(), " m", figure);
             rows[k].push(text);
             let label = ["position, 30 s", "position, 60 s"][k];
-            fidelity.push((format!("Table 5 {label} at {rate} Hz"), ratio));
+            fidelity.push(Compared::new(
+                "Table 5",
+                format!("Table 5 {label} at {rate} Hz"),
+                ratio,
+                table5_role,
+            ));
         }
         vertical_60s.push(stats(runs.iter().map(|r| r.vertical_m[1]).collect()).0);
     }
@@ -180,9 +279,8 @@ pub fn run(args: &DriftArgs) -> Result<()> {
          60 s — the seed's 40 m is {:.2} mg; levelling turns the board until the accelerometers \
          read no horizontal force, so their horizontal bias cancels and what is left is mostly \
          vertical)",
-        constant_bias_mg(40.0)
+        constant_bias_mg(TABLE5_M[1])
     )?;
-    outln!("\n{}", fidelity_verdict(&fidelity))?;
 
     // Dynamic attitude: the seed's slow circling, then single-axis swings, against the static tilt.
     outln!(
@@ -211,6 +309,12 @@ pub fn run(args: &DriftArgs) -> Result<()> {
                 figures[k],
                 multiple / figures[k]
             )?;
+            fidelity.push(Compared::new(
+                "dynamic",
+                format!("{scenario} at {rate} Hz"),
+                multiple / figures[k],
+                Role::Validation,
+            ));
         }
     }
     outln!(
@@ -230,6 +334,7 @@ pub fn run(args: &DriftArgs) -> Result<()> {
             )?;
         }
     }
+    outln!("\n{}", fidelity_verdict(&fidelity))?;
     budget::error_budget(&seeds, &experiment("still", 300.0, false))?;
     if let Some(dir) = &args.save {
         save_recordings(dir, args.board.as_deref(), mechanisation)?;
@@ -297,16 +402,61 @@ mod tests {
     }
 
     #[test]
-    fn the_fidelity_line_counts_the_cells_within_a_factor_of_two() {
+    fn the_fidelity_line_counts_fitted_and_validating_cells_apart() {
+        let (v, f) = (Role::Validation, Role::Fitted);
+        let c = |table, label: &str, ratio, role| Compared::new(table, label.into(), ratio, role);
         let cells = [
-            ("a".to_string(), 1.0),
-            ("b".to_string(), 0.5),
-            ("c".to_string(), 2.0),
-            ("d".to_string(), 0.32),
-            ("e".to_string(), 2.5),
+            c("Table 4", "a", 1.0, v),
+            c("dynamic", "b", 0.5, v),
+            c("Table 5", "c", 2.0, f),
+            c("Table 4", "d", 0.32, v),
+            c("Table 5", "e", 2.5, f),
+            c("Table 5", "g", 1.2, f),
         ];
-        let v = fidelity_verdict(&cells);
-        assert!(v.contains("3 of 5; outside: d (×0.32), e (×2.50)"), "{v}");
-        assert!(!fidelity_verdict(&cells[..3]).contains("outside"));
+        let line = fidelity_verdict(&cells);
+        assert!(
+            line.contains(
+                "validation, not fitted (Table 4, dynamic): 2 of 3 — outside: d (×0.32); fitted (Table 5: "
+            ),
+            "{line}"
+        );
+        assert!(
+            line.ends_with("identified from it): 2 of 3 — outside: e (×2.50)"),
+            "{line}"
+        );
+        // Validation comes first, and a role without cells is left out.
+        let only_validation = fidelity_verdict(&cells[..2]);
+        assert!(
+            only_validation.ends_with("validation, not fitted (Table 4, dynamic): 2 of 2"),
+            "{only_validation}"
+        );
+        let only_fitted = fidelity_verdict(&cells[4..]);
+        assert!(!only_fitted.contains("validation"), "{only_fitted}");
+    }
+
+    #[test]
+    fn table_5_is_the_seed_board_fitted_to_and_its_figures_are_the_seeds() {
+        // Table 5 of the seed: 8 m at 30 s, 40 m at 60 s, at every rate of Table 4.
+        assert_eq!(TABLE5_M, [8.0, 40.0]);
+        assert_eq!(RATES_HZ, [150.0, 300.0, 500.0]);
+        // The shipped board says where its ADXL210 figure came from, how to reproduce it, and
+        // what it was before.
+        let toml = crate::board::description::SEED_BOARD_TOML;
+        assert!(toml.contains("# g (identified from Table 5"));
+        assert!(toml.contains("lowcost-ins drift --identify"));
+        assert!(toml.contains("Before: bias_instability = 2.25e-3 g"));
+        // Its walk followed σ by the rule every other part keeps (K/σ alike to the two digits
+        // the file gives the gyros' walks, 5 %).
+        let board = crate::board::BoardDescription::seed();
+        let ratio = |part: &str| {
+            let p = &board.parts[part];
+            p.rate_random_walk_si_per_sqrt_s / p.bias_instability_si
+        };
+        for gyro in ["ENC03", "ENV05"] {
+            assert!(
+                (ratio("ADXL210") / ratio(gyro) - 1.0).abs() < 0.05,
+                "{gyro}"
+            );
+        }
     }
 }
