@@ -247,6 +247,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         replay(args, duration_s, wall_s, tmp.path())?;
     }
     import_speed(tmp.path())?;
+    calibration_speed()?;
 
     // The parts alone, on one minute of records in memory.
     let part_s = 60.0f64.min(duration_s);
@@ -300,6 +301,17 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         (both_s - lev_s) / n * 1e6,
         both_s / lev_s
     )?;
+    Ok(())
+}
+
+/// The calibration fits on the simulated calibration runs of one unit (issue 12: under a
+/// second each).
+fn calibration_speed() -> Result<()> {
+    let base = app::board(None)?;
+    outln!("calibration fits on one simulated unit's runs (the simulation not counted):")?;
+    for (name, samples, s) in crate::calibrate::check::time_fits(&base, 1)? {
+        outln!("  {name:<22} {s:8.3} s   ({samples} samples; target < 1 s)")?;
+    }
     Ok(())
 }
 

@@ -38,15 +38,17 @@ fn simulated_units_are_recovered_within_their_stated_uncertainty() {
             "seed {seed}: gyro {:.2} σ",
             c.gyro_worst_sigma
         );
-        // The chamber models follow the true temperature effect at least 4× better than no
-        // model (the accelerometers' 2.25 mg bias wander over a 2-hour run limits the fit;
-        // the gyros reach 20–40×: see README, "Calibration").
-        assert!(
-            c.chamber_worst.0 > 4.0,
-            "seed {seed}: chamber ×{:.1} on {}",
-            c.chamber_worst.0,
-            c.chamber_worst.1
-        );
+        // The chamber models follow the true temperature effect of every gyro at least 8×
+        // better than no model; the accelerometers' at least 1.3× (their 5.8 mg bias
+        // wander, identified from Table 5, is as large as their whole temperature effect
+        // over a 2-hour run: see README, "Calibration").
+        for (k, &ratio) in c.chamber_ratio.iter().enumerate() {
+            let floor = if k < 3 { 1.3 } else { 8.0 };
+            assert!(
+                ratio > floor,
+                "seed {seed}: chamber ×{ratio:.1} on channel {k}"
+            );
+        }
         assert!(c.table4_after.0.is_finite() && c.table4_after.1.is_finite());
     }
 }

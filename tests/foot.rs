@@ -37,6 +37,15 @@ fn a_calibrated_foot_closes_its_loop_within_three_per_mille() {
 }
 
 #[test]
+fn a_unit_calibrated_by_the_calibrate_fits_closes_its_loop_within_three_per_mille() {
+    // The calibration as a user makes it (`calibrate accel` on the multipos run, `calibrate
+    // gyro` on the turntable, each of that unit), read back from the board file it writes.
+    let runs = walk::over_seeds_fitted(&SEEDS[..3], true).unwrap();
+    let e = worst(&percent(&runs));
+    assert!(e <= 0.3, "final error {e:.3} % of the distance walked");
+}
+
+#[test]
 fn the_stance_updates_bound_the_datasheet_boards_walk() {
     let board = walk::board().unwrap();
     let with = percent(&walk::over_seeds(&board, &SEEDS, true).unwrap());

@@ -319,6 +319,7 @@ fn walk_report(seeds: &[u64]) -> Result<()> {
     let with = walk::over_seeds(&board, seeds, true)?;
     let without = walk::over_seeds(&board, seeds, false)?;
     let with_cal = walk::over_seeds(&calibrated, seeds, true)?;
+    let with_fitted = walk::over_seeds_fitted(seeds, true)?;
     let distance_m = median(with.iter().map(|r| r.distance_m).collect());
     let percent = |runs: &[walk::WalkResult], k: usize| -> Vec<f64> {
         runs.iter()
@@ -356,6 +357,11 @@ fn walk_report(seeds: &[u64]) -> Result<()> {
         true,
     )?;
     line(
+        "  each unit calibrated by `calibrate accel` + `gyro`",
+        percent(&with_fitted, 1),
+        true,
+    )?;
+    line(
         "filter without --stance (the rest detector only)",
         percent(&without, 1),
         false,
@@ -366,9 +372,10 @@ fn walk_report(seeds: &[u64]) -> Result<()> {
     let mean =
         |runs: &[walk::WalkResult]| runs.iter().map(|r| r.nees_position).sum::<f64>() / n as f64;
     outln!(
-        "  final position NEES, mean over the seeds (95 % bounds {lo:.2}–{hi:.2}): {}, calibrated {}",
+        "  final position NEES, mean over the seeds (95 % bounds {lo:.2}–{hi:.2}): {}, calibrated {}, fitted {}",
         nees_cell(0.0, mean(&with), (lo, hi)).trim_start_matches("0 s "),
-        nees_cell(0.0, mean(&with_cal), (lo, hi)).trim_start_matches("0 s ")
+        nees_cell(0.0, mean(&with_cal), (lo, hi)).trim_start_matches("0 s "),
+        nees_cell(0.0, mean(&with_fitted), (lo, hi)).trim_start_matches("0 s ")
     )?;
     Ok(())
 }
@@ -554,8 +561,10 @@ mod tests {
         let [lev, filt] = r.position_m;
         assert!(filt < 0.05, "filter position {filt} m");
         assert!(lev > 10.0 * filt, "levelling {lev} m vs filter {filt} m");
-        assert!(r.heading_drift_deg[1] < 0.2, "{:?}", r.heading_drift_deg);
-        assert!(r.heading_drift_deg[1] < r.heading_drift_deg[0]);
+        // The target (≤ 0.2°) is the report's over 20 units (0.19°); one unit may sit a little
+        // above it since the accelerometers' bias instability came from Table 5 (5.8 mg).
+        assert!(r.heading_drift_deg[1] < 0.25, "{:?}", r.heading_drift_deg);
+        assert!(r.heading_drift_deg[1] < r.heading_drift_deg[0] / 5.0);
         assert!(r.gyro_bias_sigmas.iter().all(|s| s.is_finite()));
     }
 

@@ -138,3 +138,22 @@ pub fn over_seeds(
 ) -> Result<Vec<WalkResult>> {
     crate::drift::in_parallel(seeds, |s| run(board, s, stance))
 }
+
+/// The walk on each unit after calibrating it as a user would (`calibrate accel` on the
+/// `multipos` run, `calibrate gyro` on the `turntable`, both of that unit): the navigation
+/// then reads the fitted tables from the board file.
+pub fn over_seeds_fitted(seeds: &[u64], stance: bool) -> Result<Vec<WalkResult>> {
+    let name = scenario()?
+        .board
+        .ok_or_else(|| anyhow!("scenario {SCENARIO} names no board"))?;
+    let (description, text) =
+        BoardDescription::builtin(&name).ok_or_else(|| anyhow!("no built-in board {name}"))?;
+    let base = crate::app::Board {
+        description,
+        toml: text.to_string(),
+    };
+    crate::drift::in_parallel(seeds, |s| {
+        let (board, _, _) = crate::calibrate::check::calibrate_motion(&base, s)?;
+        run(&Arc::new(board.description), s, stance)
+    })
+}

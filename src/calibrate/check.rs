@@ -76,9 +76,13 @@ fn reparse(text: String) -> Result<Board> {
     })
 }
 
-/// Calibrate one simulated unit of `base` as a user would: accel, then gyro, then
-/// temperature, each run read with the board file the last step wrote.
-pub fn calibrate_unit(base: &Board, seed: u64) -> Result<UnitCalibration> {
+/// The motion sensors' fits of one simulated unit, as a user makes them: `calibrate accel`
+/// on the multi-position run, then `calibrate gyro` on the rate table read with the board
+/// file the first wrote. Returns the board with both tables, and the fits.
+pub fn calibrate_motion(
+    base: &Board,
+    seed: u64,
+) -> Result<(Board, accel::AccelFit, gyro::GyroFit)> {
     let multipos = simulate(base, "multipos", MULTIPOS_HZ, seed, true)?;
     let accel = accel::fit(
         &windows::still_windows(&multipos),
@@ -97,6 +101,13 @@ pub fn calibrate_unit(base: &Board, seed: u64) -> Result<UnitCalibration> {
         "calibration.gyro",
         &super::gyro_table(&turntable, &gyro),
     ))?;
+    Ok((board, accel, gyro))
+}
+
+/// Calibrate one simulated unit of `base` as a user would: accel, then gyro, then
+/// temperature, each run read with the board file the last step wrote.
+pub fn calibrate_unit(base: &Board, seed: u64) -> Result<UnitCalibration> {
+    let (board, accel, gyro) = calibrate_motion(base, seed)?;
     let chamber = simulate(&board, "chamber", CHAMBER_HZ, seed, true)?;
     let temps = temperature::fit(&chamber)?;
     let mut text = board.toml.clone();
@@ -126,8 +137,10 @@ pub struct UnitCheck {
     /// Largest |fitted − true| / uncertainty over the accelerometer and the gyro figures.
     pub accel_worst_sigma: f64,
     pub gyro_worst_sigma: f64,
-    /// Smallest uncompensated/residual ratio over the six channels, and the channel.
+    /// Smallest uncompensated/residual ratio over the six channels, and the channel; and
+    /// every channel's ratio (ax … wz).
     pub chamber_worst: (f64, &'static str),
+    pub chamber_ratio: [f64; 6],
     /// Table 4 at 60 s: (tilt °, heading °), uncalibrated and calibrated.
     pub table4_before: (f64, f64),
     pub table4_after: (f64, f64),
@@ -199,6 +212,7 @@ pub fn check_unit(base: &Board, seed: u64) -> Result<UnitCheck> {
         accel_worst_sigma: accel_worst,
         gyro_worst_sigma: gyro_worst,
         chamber_worst,
+        chamber_ratio: cal.chamber.map(|(u, r)| u / r.max(1e-300)),
         table4_before: table4(&base.description)?,
         table4_after: table4(&cal.board.description)?,
     })
@@ -249,6 +263,20 @@ pub fn run(board: Option<&std::path::Path>, seeds: u64) -> Result<()> {
         tilt_before / tilt_after,
         head_before / head_after
     );
+    let ratios: Vec<String> = ["ax", "ay", "az", "wx", "wy", "wz"]
+        .iter()
+        .enumerate()
+        .map(|(k, n)| {
+            format!(
+                "{n} ×{:.1}",
+                median(checks.iter().map(|c| c.chamber_ratio[k]).collect())
+            )
+        })
+        .collect();
+    println!(
+        "  chamber, the true temperature effect's spread over the residual after the model (median): {}",
+        ratios.join(", ")
+    );
     println!(
         "  worst over units: accel {:.2} σ, gyro {:.2} σ, chamber ×{:.1}",
         checks
@@ -265,4 +293,29 @@ pub fn run(board: Option<&std::path::Path>, seeds: u64) -> Result<()> {
             .fold(f64::MAX, f64::min)
     );
     Ok(())
+}
+
+/// Each fit's wall time on unit `seed`'s simulated recordings (the simulations themselves
+/// not counted), for `bench`: (fit, samples it read, seconds).
+pub fn time_fits(base: &Board, seed: u64) -> Result<Vec<(&'static str, usize, f64)>> {
+    use std::time::Instant;
+    let multipos = simulate(base, "multipos", MULTIPOS_HZ, seed, true)?;
+    let turntable = simulate(base, "turntable", TURNTABLE_HZ, seed, true)?;
+    let chamber = simulate(base, "chamber", CHAMBER_HZ, seed, true)?;
+    let table = crate::source::sim::scenario::Scenario::resolve("turntable")?;
+    let g = crate::consts::STANDARD_GRAVITY_M_S2;
+    let t = Instant::now();
+    accel::fit(&windows::still_windows(&multipos), g)?;
+    let accel_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    gyro::fit(&gyro::rate_windows(&turntable, &table)?)?;
+    let gyro_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    temperature::fit(&chamber)?;
+    let temp_s = t.elapsed().as_secs_f64();
+    Ok(vec![
+        ("accel (multipos)", multipos.len(), accel_s),
+        ("gyro (turntable)", turntable.len(), gyro_s),
+        ("temperature (chamber)", chamber.len(), temp_s),
+    ])
 }

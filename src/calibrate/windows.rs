@@ -159,8 +159,9 @@ mod tests {
         for win in &w[1..] {
             let len = win.t_end_s - win.t_start_s;
             assert!((5.0..=8.1).contains(&len), "{len}");
+            // Gravity through uncalibrated sensors: zero offsets of up to 0.1 g per axis.
             let g = win.accel_mean_m_s2.norm();
-            assert!((g - 9.81).abs() < 0.3, "{g}");
+            assert!((g - 9.81).abs() < 1.8, "{g}");
         }
     }
 }

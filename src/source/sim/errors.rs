@@ -642,7 +642,7 @@ mod tests {
     }
 
     #[test]
-    fn the_shipped_parts_wander_by_half_their_resolution() {
+    fn the_shipped_gyros_wander_by_half_their_resolution_the_accelerometers_as_table_5_says() {
         let board = BoardDescription::seed();
         // One board unit (seed 1) with some sources switched off.
         let draw = |switches: ErrorSwitches| {
@@ -657,11 +657,12 @@ mod tests {
                 .sum::<f64>()
                 .sqrt()
         };
-        // ENV05: half of its 0.1 °/s; ENC03: half of twice that; ADXL210: half of 4.5 mg.
+        // ENV05: half of its 0.1 °/s; ENC03: half of twice that. The ADXL210's is the figure
+        // identified from Table 5 (`drift --identify`), not the half-resolution rule's 2.25 mg.
         assert!((sigma(Channel::Wz).to_degrees() - 0.05).abs() < 1e-9);
         assert!((sigma(Channel::Wx).to_degrees() - 0.1).abs() < 1e-9);
         let g = STANDARD_GRAVITY_M_S2;
-        assert!((sigma(Channel::Az) / g - 2.25e-3).abs() < 1e-9);
+        assert!((sigma(Channel::Az) / g - 5.83e-3).abs() < 1e-9);
         assert_eq!(sigma(Channel::Temp), 0.0);
         // Each switch turns its own process off and nothing else.
         let no_bi = draw(ErrorSwitches::default().without_bias_instability());
