@@ -375,6 +375,35 @@ mod tests {
     }
 
     #[test]
+    fn a_calibration_table_with_an_unknown_field_is_refused_at_its_line() {
+        let base = crate::board::description::SEED_BOARD_TOML;
+        let body = format!(
+            "fitted_from = \"x\"\nboard_hash = \"{}\"\nzero_offset = [0.0, 0.0, 0.0]\nzero_offset_sigma = [0.0, 0.0, 0.0]\ncorrection = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\ncorrection_sigma = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]\nresidual_rms = 0.0\nwindows = 10\n",
+            description_hash(base)
+        );
+        let good = with_table(base, "calibration.accel", &body);
+        let cal = crate::board::BoardDescription::parse(&good, "cal.toml").unwrap();
+        assert!(cal.spec.calibration.accel.is_some());
+        let bad = with_table(base, "calibration.accel", &format!("{body}scale = 1.0\n"));
+        let e = crate::board::BoardDescription::parse(&bad, "cal.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("cal.toml:") && e.contains("unknown field"),
+            "{e}"
+        );
+        let missing = with_table(
+            base,
+            "calibration.accel",
+            &body.replace("windows = 10\n", ""),
+        );
+        let e = crate::board::BoardDescription::parse(&missing, "cal.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("windows"), "{e}");
+    }
+
+    #[test]
     fn a_temperature_model_is_a_polynomial_about_25_c_plus_a_rate_term() {
         let m = TemperatureModel {
             coefficients_si: vec![1.0, 0.5, 0.25],

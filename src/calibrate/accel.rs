@@ -138,7 +138,8 @@ pub fn fit(windows: &[StillWindow], g: f64) -> Result<AccelFit> {
     // The spread of the singular values says whether the windows determine every unknown.
     let sv = jtj.clone().svd(false, false).singular_values;
     let (max, min) = (sv.max(), sv.min());
-    if !(min > 1e-10 * max) {
+    // (NaN counts as singular.)
+    if min.partial_cmp(&(1e-10 * max)) != Some(std::cmp::Ordering::Greater) {
         bail!(
             "the {} still windows do not determine the accelerometer fit (condition {:.1e}): add \
              orientations that differ more",

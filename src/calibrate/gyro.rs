@@ -176,7 +176,7 @@ pub fn fit(windows: &[RateWindow]) -> Result<GyroFit> {
     }
     let svd = a.clone().svd(true, true);
     let sv = &svd.singular_values;
-    if !(sv.min() > 1e-9 * sv.max()) {
+    if sv.min().partial_cmp(&(1e-9 * sv.max())) != Some(std::cmp::Ordering::Greater) {
         bail!("the table's rates do not determine the gyro fit: add turns about other axes");
     }
     let ata_inv = (a.transpose() * &a)

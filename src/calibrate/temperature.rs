@@ -109,8 +109,8 @@ fn seconds(s: &Series) -> Seconds {
         n += 1;
         if n == per {
             let m = acc.map(|x| x / n as f64);
-            for k in 0..6 {
-                out.zero_si[k].push(m[k]);
+            for (zero, &mean) in out.zero_si.iter_mut().zip(&m) {
+                zero.push(mean);
             }
             out.temp_c.push(m[6]);
             out.t_s.push(m[7]);
@@ -194,8 +194,7 @@ pub fn fit(s: &Series) -> Result<Vec<TemperatureFit>> {
     let all: Vec<usize> = (0..sec.t_s.len()).collect();
     let names = ["ax", "ay", "az", "wx", "wy", "wz"];
     let mut fits = Vec::new();
-    for ch in 0..6 {
-        let y_all = &sec.zero_si[ch];
+    for (ch, y_all) in sec.zero_si.iter().enumerate() {
         let mut candidates = Vec::new();
         for degree in 0..=MAX_DEGREE {
             for with_rate in [false, true] {
