@@ -153,7 +153,7 @@ pub fn over_seeds_fitted(seeds: &[u64], stance: bool) -> Result<Vec<WalkResult>>
         toml: text.to_string(),
     };
     crate::drift::in_parallel(seeds, |s| {
-        let (board, _, _) = crate::calibrate::check::calibrate_motion(&base, s)?;
-        run(&Arc::new(board.description), s, stance)
+        let unit = crate::calibrate::check::calibrate_motion(&base, s)?;
+        run(&Arc::new(unit.board.description), s, stance)
     })
 }

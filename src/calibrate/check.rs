@@ -4,8 +4,8 @@
 //! fit made as a user's `calibrate` would, and then
 //!
 //! - every fitted figure compared with the unit's true one, in units of its stated
-//!   uncertainty (for the zero offsets that includes the bias instability: the zero a fit
-//!   finds is the zero plus the wander at the time, which no fit can split);
+//!   uncertainty (the zero offsets with the unit's true zero during the run — zero offset,
+//!   temperature effect and the wander of the moment, which no fit can split);
 //! - the chamber models compared with the unit's true temperature effect (the same run with
 //!   the wander off), as the residual against the uncompensated spread;
 //! - the seed's static drift test (Table 4: Null, Initialize, 60 s without feedback at
@@ -18,14 +18,14 @@ use crate::board::{BoardDescription, Channel};
 use crate::drift::{Experiment, in_parallel};
 use crate::series::Series;
 use anyhow::{Result, anyhow};
+use nalgebra::Vector3;
 use std::sync::Arc;
 
 /// What calibrating one simulated unit gave.
 pub struct UnitCalibration {
     pub seed: u64,
     pub board: Board,
-    pub accel: accel::AccelFit,
-    pub gyro: gyro::GyroFit,
+    pub motion: MotionCalibration,
     pub temperature: Vec<temperature::TemperatureFit>,
     /// Per motion channel: (uncompensated, residual) rms of the true temperature effect.
     pub chamber: [(f64, f64); 6],
@@ -79,10 +79,7 @@ fn reparse(text: String) -> Result<Board> {
 /// The motion sensors' fits of one simulated unit, as a user makes them: `calibrate accel`
 /// on the multi-position run, then `calibrate gyro` on the rate table read with the board
 /// file the first wrote. Returns the board with both tables, and the fits.
-pub fn calibrate_motion(
-    base: &Board,
-    seed: u64,
-) -> Result<(Board, accel::AccelFit, gyro::GyroFit)> {
+pub fn calibrate_motion(base: &Board, seed: u64) -> Result<MotionCalibration> {
     let multipos = simulate(base, "multipos", MULTIPOS_HZ, seed, true)?;
     let accel = accel::fit(
         &windows::still_windows(&multipos),
@@ -101,13 +98,43 @@ pub fn calibrate_motion(
         "calibration.gyro",
         &super::gyro_table(&turntable, &gyro),
     ))?;
-    Ok((board, accel, gyro))
+    Ok(MotionCalibration {
+        board,
+        accel,
+        gyro,
+        accel_true_zero_m_s2: mean_true_bias(&multipos).0,
+        gyro_true_zero_rad_s: mean_true_bias(&turntable).1,
+    })
+}
+
+/// The motion fits of one unit, and the unit's true zeros during each run.
+pub struct MotionCalibration {
+    pub board: Board,
+    pub accel: accel::AccelFit,
+    pub gyro: gyro::GyroFit,
+    /// The mean of the sensors' true biases over the run (zero offset, the temperature
+    /// effect at the run's true temperatures, the wander of the moment): the zero the fit
+    /// is to find.
+    pub accel_true_zero_m_s2: Vector3<f64>,
+    pub gyro_true_zero_rad_s: Vector3<f64>,
+}
+
+fn mean_true_bias(s: &Series) -> (Vector3<f64>, Vector3<f64>) {
+    let n = s.true_bias.len().max(1) as f64;
+    let (a, g) = s
+        .true_bias
+        .iter()
+        .fold((Vector3::zeros(), Vector3::zeros()), |(a, g), b| {
+            (a + b.accel_m_s2, g + b.gyro_rad_s)
+        });
+    (a / n, g / n)
 }
 
 /// Calibrate one simulated unit of `base` as a user would: accel, then gyro, then
 /// temperature, each run read with the board file the last step wrote.
 pub fn calibrate_unit(base: &Board, seed: u64) -> Result<UnitCalibration> {
-    let (board, accel, gyro) = calibrate_motion(base, seed)?;
+    let motion = calibrate_motion(base, seed)?;
+    let board = motion.board.clone();
     let chamber = simulate(&board, "chamber", CHAMBER_HZ, seed, true)?;
     let temps = temperature::fit(&chamber)?;
     let mut text = board.toml.clone();
@@ -124,8 +151,7 @@ pub fn calibrate_unit(base: &Board, seed: u64) -> Result<UnitCalibration> {
     Ok(UnitCalibration {
         seed,
         board,
-        accel,
-        gyro,
+        motion,
         temperature: temps,
         chamber: recovery,
     })
@@ -149,51 +175,34 @@ pub struct UnitCheck {
 pub fn check_unit(base: &Board, seed: u64) -> Result<UnitCheck> {
     let cal = calibrate_unit(base, seed)?;
     let e = crate::source::sim::unit_errors(&base.description, seed);
-    let part = |ch: Channel| base.description.part_errors(ch).bias_instability_si;
-    // The accelerometers: zero offsets (σ with the wander) and the metric LᵀL, which a
-    // rotation of the triad leaves alone.
-    let t_accel = cal
-        .board
-        .description
-        .spec
-        .calibration
-        .accel
-        .and_then(|a| a.temp_c)
-        .unwrap_or(25.0);
-    let (z_true, c_true) = super::true_triad(&e, Channel::Ax, t_accel);
+    let (fa, fg) = (&cal.motion.accel, &cal.motion.gyro);
+    // The accelerometers: zero offsets against the unit's true zero during the run, and the
+    // metric LᵀL, which a rotation of the triad leaves alone.
+    let (_, c_true) = super::true_triad(&e, Channel::Ax, 25.0);
+    let z_true = cal.motion.accel_true_zero_m_s2;
     let mut accel_worst: f64 = 0.0;
     for k in 0..3 {
-        let s = cal.accel.zero_offset_sigma_m_s2[k].hypot(part(crate::board::CHANNELS[k]));
-        accel_worst = accel_worst.max((cal.accel.zero_offset_m_s2[k] - z_true[k]).abs() / s);
+        let s = fa.zero_offset_sigma_m_s2[k];
+        accel_worst = accel_worst.max((fa.zero_offset_m_s2[k] - z_true[k]).abs() / s);
     }
-    let m_fit = cal.accel.correction.transpose() * cal.accel.correction;
+    let m_fit = fa.correction.transpose() * fa.correction;
     let m_true = c_true.transpose() * c_true;
     for i in 0..3 {
         // d(LᵀL)ᵢᵢ ≈ 2·dLᵢᵢ: twice the diagonal's σ.
-        let s = 2.0 * cal.accel.correction_sigma[(i, i)];
+        let s = 2.0 * fa.correction_sigma[(i, i)];
         accel_worst = accel_worst.max((m_fit[(i, i)] - m_true[(i, i)]).abs() / s);
     }
-    let t_gyro = cal
-        .board
-        .description
-        .spec
-        .calibration
-        .gyro
-        .and_then(|g| g.temp_c)
-        .unwrap_or(25.0);
-    let (zg_true, cg_true) = super::true_triad(&e, Channel::Wx, t_gyro);
+    let (_, cg_true) = super::true_triad(&e, Channel::Wx, 25.0);
+    let zg_true = cal.motion.gyro_true_zero_rad_s;
     let mut gyro_worst: f64 = 0.0;
     for k in 0..3 {
-        let ch = crate::board::CHANNELS[3 + k];
-        // The zero drifts with the board's warm-up during the table run: its temperature
-        // coefficient times the run's temperature spread adds to the uncertainty.
-        let s = cal.gyro.zero_offset_sigma_rad_s[k].hypot(part(ch));
-        gyro_worst = gyro_worst.max((cal.gyro.zero_offset_rad_s[k] - zg_true[k]).abs() / s);
+        let s = fg.zero_offset_sigma_rad_s[k];
+        gyro_worst = gyro_worst.max((fg.zero_offset_rad_s[k] - zg_true[k]).abs() / s);
         for j in 0..3 {
             // Sensitivity and axes: K⁻¹ against the true correction, with the ENV05's and
             // ENC03's nonlinearity bending the response by up to 0.1 % at the table's rates.
-            let s = cal.gyro.correction_sigma[(k, j)].hypot(1e-3);
-            gyro_worst = gyro_worst.max((cal.gyro.correction[(k, j)] - cg_true[(k, j)]).abs() / s);
+            let s = fg.correction_sigma[(k, j)].hypot(1e-3);
+            gyro_worst = gyro_worst.max((fg.correction[(k, j)] - cg_true[(k, j)]).abs() / s);
         }
     }
     let names = ["ax", "ay", "az", "wx", "wy", "wz"];
