@@ -196,9 +196,19 @@ impl Series {
     /// Load what the arguments name: a raw recording or an imported log (FILE), else the
     /// simulator (`--scenario`).
     pub fn load(args: &SeriesArgs) -> Result<Self> {
+        Self::load_keeping(args, false)
+    }
+
+    /// The same, keeping a simulation's true sensor biases (for the fits' comparison with
+    /// the truth).
+    pub fn load_with_truth(args: &SeriesArgs) -> Result<Self> {
+        Self::load_keeping(args, true)
+    }
+
+    fn load_keeping(args: &SeriesArgs, truth: bool) -> Result<Self> {
         match (&args.file, &args.scenario) {
             (Some(path), _) => Self::load_file(path, args),
-            (None, Some(scenario)) => Self::simulate(args, scenario),
+            (None, Some(scenario)) => Self::simulate(args, scenario, truth),
             (None, None) => bail!(
                 "say what to analyse: a raw recording or another IMU's log (FILE, with \
                  --preset/--columns for a log), or the simulator (--scenario NAME)"
@@ -233,7 +243,7 @@ impl Series {
         Self::read(&mut source, None)
     }
 
-    fn simulate(args: &SeriesArgs, scenario: &str) -> Result<Self> {
+    fn simulate(args: &SeriesArgs, scenario: &str, truth: bool) -> Result<Self> {
         let sim = crate::cli::SimArgs {
             scenario: scenario.to_string(),
             rate: args.rate,
@@ -243,7 +253,7 @@ impl Series {
         };
         let board = crate::app::sim_board(&sim)?;
         let mut source = crate::app::sim_source(&sim, false, board.description.clone())?;
-        let mut s = Self::read(&mut source, Some(board))?;
+        let mut s = Self::read_keeping(&mut source, Some(board), truth)?;
         s.sim_seed = Some(args.seed);
         Ok(s)
     }

@@ -86,7 +86,7 @@ fn load(args: &SeriesArgs, out: Option<&Path>) -> Result<Series> {
             }
         }
     }
-    let s = Series::load(args)?;
+    let s = Series::load_with_truth(args)?;
     s.require_finite()?;
     if s.is_empty() {
         bail!("{}: no samples", s.source);
@@ -281,6 +281,22 @@ fn temperature_table(s: &Series, f: &temperature::TemperatureFit) -> String {
     t
 }
 
+/// The unit's true zeros during a simulated run (zero offset, temperature effect, wander of
+/// the moment), from the truth the simulation kept.
+fn true_zeros(s: &Series) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    if s.true_bias.is_empty() {
+        return None;
+    }
+    let n = s.true_bias.len() as f64;
+    Some(
+        s.true_bias
+            .iter()
+            .fold((Vector3::zeros(), Vector3::zeros()), |(a, g), b| {
+                (a + b.accel_m_s2 / n, g + b.gyro_rad_s / n)
+            }),
+    )
+}
+
 /// The simulated unit's true errors, for a simulated series read with its own board.
 fn truth(s: &Series) -> Option<BoardErrors> {
     let seed = s.sim_seed?;
@@ -319,7 +335,8 @@ fn fit_accel(s: &Series) -> Result<(accel::AccelFit, String)> {
         fit.residual_rms_m_s2 * mg
     );
     let metric = fit.correction.transpose() * fit.correction;
-    let truth = truth(s).map(|e| true_triad(&e, Channel::Ax, mean_temp(s).unwrap_or(25.0)));
+    let truth = truth(s).map(|e| true_triad(&e, Channel::Ax, 25.0));
+    let zeros = true_zeros(s);
     for k in 0..3 {
         out.push_str(&format!(
             "  {}: zero {:+8.2} ± {:.2} mg, scale {:+7.3} ± {:.3} %",
@@ -329,7 +346,7 @@ fn fit_accel(s: &Series) -> Result<(accel::AccelFit, String)> {
             (1.0 / fit.correction[(k, k)] - 1.0) * 100.0,
             fit.correction_sigma[(k, k)] * 100.0,
         ));
-        if let Some((z, c)) = &truth {
+        if let (Some((_, c)), Some((z, _))) = (&truth, &zeros) {
             let m = c.transpose() * c;
             out.push_str(&format!(
                 "   (true: zero {:+8.2} mg, metric {:+.4} vs fitted {:+.4})",
@@ -365,7 +382,8 @@ fn fit_gyro(
         fit.nominal_rms_rad_s * d,
         fit.residual_rms_rad_s * d
     );
-    let truth = truth(s).map(|e| true_triad(&e, Channel::Wx, mean_temp(s).unwrap_or(25.0)));
+    let truth = truth(s).map(|e| true_triad(&e, Channel::Wx, 25.0));
+    let zeros = true_zeros(s);
     for k in 0..3 {
         out.push_str(&format!(
             "  {}: zero {:+7.3} ± {:.3} °/s, scale {:+7.3} ± {:.3} %",
@@ -375,7 +393,7 @@ fn fit_gyro(
             (1.0 / fit.correction[(k, k)] - 1.0) * 100.0,
             fit.correction_sigma[(k, k)] * 100.0,
         ));
-        if let Some((z, c)) = &truth {
+        if let (Some((_, c)), Some((_, z))) = (&truth, &zeros) {
             out.push_str(&format!(
                 "   (true: zero {:+7.3} °/s, scale {:+7.3} %)",
                 z[k] * d,
