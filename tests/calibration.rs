@@ -23,8 +23,11 @@ fn run(args: &[&str]) -> (bool, String, String) {
 #[test]
 fn simulated_units_are_recovered_within_their_stated_uncertainty() {
     let base = board(None).unwrap();
+    let (mut tilt_before, mut tilt_after) = (0.0, 0.0);
     for seed in [1, 2, 3] {
         let c = check::check_unit(&base, seed).unwrap();
+        tilt_before += c.table4_before.0;
+        tilt_after += c.table4_after.0;
         // Every accelerometer figure within 3 σ (the zero's σ with the bias wander in it).
         assert!(
             c.accel_worst_sigma < 3.0,
@@ -51,6 +54,69 @@ fn simulated_units_are_recovered_within_their_stated_uncertainty() {
         }
         assert!(c.table4_after.0.is_finite() && c.table4_after.1.is_finite());
     }
+    // On these units the calibration lowers Table 4's static tilt (by little: the gyros'
+    // in-run wander dominates it, see README, "Calibration"); a calibration that made the
+    // drift worse would fail here.
+    assert!(
+        tilt_after < tilt_before,
+        "Table 4 tilt over seeds 1–3: {tilt_before:.2}° → {tilt_after:.2}°"
+    );
+}
+
+#[test]
+fn a_recording_made_with_a_calibrated_board_reads_with_its_later_calibration() {
+    let dir = std::env::temp_dir().join(format!("lowcost-cal-rec-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let (ok, _, err) = run(&[
+        "calibrate",
+        "accel",
+        "--scenario",
+        "multipos",
+        "--seed",
+        "3",
+        "--rate",
+        "150",
+        "--board-out",
+        &p("a.toml"),
+    ]);
+    assert!(ok, "{err}");
+    // A rate-table run recorded with the accelerometer-calibrated board, fitted from the
+    // recording, then read again with the file that gained the gyro table.
+    let (ok, _, err) = run(&[
+        "record",
+        &p("tt.lcr"),
+        "--scenario",
+        "turntable",
+        "--seed",
+        "3",
+        "--board",
+        &p("a.toml"),
+    ]);
+    assert!(ok, "{err}");
+    let (ok, out, err) = run(&[
+        "calibrate",
+        "gyro",
+        &p("tt.lcr"),
+        "--board",
+        &p("a.toml"),
+        "--board-out",
+        &p("ag.toml"),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("windows of known rate"), "{out}");
+    let (ok, _, err) = run(&["calibrate", "gyro", &p("tt.lcr"), "--board", &p("ag.toml")]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = run(&[
+        "replay",
+        &p("tt.lcr"),
+        "--board",
+        &p("ag.toml"),
+        "--save",
+        &p("r.rrd"),
+    ]);
+    assert!(ok, "{err}");
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]

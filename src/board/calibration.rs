@@ -25,19 +25,26 @@ use std::collections::BTreeMap;
 pub const MARKER: &str =
     "# ==== calibration of this board unit (written by `lowcost-ins calibrate`) ====";
 
+/// What `with_table` puts between a board's description and the marker.
+const SEPARATOR: &str = "\n\n";
+
 /// The description part of a board file's text: everything before the calibration marker,
-/// ending in one newline (as the file did before `calibrate` added to it).
-pub fn description_text(text: &str) -> String {
-    let before = match text.find(MARKER) {
-        Some(at) => &text[..at],
+/// byte for byte as the file was before `calibrate` added to it (line endings, trailing
+/// newline or none).
+pub fn description_text(text: &str) -> &str {
+    match text.find(MARKER) {
+        Some(at) => {
+            let before = &text[..at];
+            before.strip_suffix(SEPARATOR).unwrap_or(before)
+        }
         None => text,
-    };
-    format!("{}\n", before.trim_end())
+    }
 }
 
-/// The hash of a board file's description part (what recordings name).
+/// The hash of a board file's description part (what recordings name): for a file without
+/// calibration tables, the hash of its whole text.
 pub fn description_hash(text: &str) -> String {
-    BoardRef::from_toml("", &description_text(text)).toml_hash
+    BoardRef::from_toml("", description_text(text)).toml_hash
 }
 
 /// Whether a recording's board hash names this board file: its description (what a
@@ -321,6 +328,13 @@ pub fn list(values: &[f64]) -> String {
 pub fn with_table(text: &str, table: &str, body: &str) -> String {
     let description = description_text(text);
     let old = text.find(MARKER).map_or("", |at| &text[at..]);
+    // A table header: `[name]` alone on its line (spaces and a comment allowed), not the
+    // line of a multi-line array.
+    let header_of = |line: &str| {
+        let code = line.split('#').next().unwrap_or("").trim();
+        (code.starts_with('[') && code.ends_with(']') && !code.contains(','))
+            .then(|| code.replace(' ', ""))
+    };
     let header = format!("[{table}]");
     // Split the calibration part into tables (each from its header to the next header).
     let mut kept = String::new();
@@ -329,16 +343,16 @@ pub fn with_table(text: &str, table: &str, body: &str) -> String {
         if line.starts_with(MARKER) {
             continue;
         }
-        if line.starts_with('[') {
-            skipping = line.trim() == header;
+        if let Some(h) = header_of(line) {
+            skipping = h == header;
         }
         if !skipping {
             kept.push_str(line);
             kept.push('\n');
         }
     }
-    let mut out = description.trim_end().to_string();
-    out.push_str("\n\n");
+    let mut out = description.to_string();
+    out.push_str(SEPARATOR);
     out.push_str(MARKER);
     out.push('\n');
     let kept = kept.trim();
@@ -372,6 +386,28 @@ mod tests {
         assert!(!three.contains("a = 1"), "{three}");
         assert_eq!(three.matches(MARKER).count(), 1);
         assert_eq!(description_hash(&three), description_hash(base));
+        // A header written loosely is still the same table.
+        let loose = three.replace("[calibration.accel]", "[ calibration.accel ]  # mine");
+        let four = with_table(&loose, "calibration.accel", "a = 4\n");
+        assert_eq!(four.matches("calibration.accel").count(), 1, "{four}");
+    }
+
+    #[test]
+    fn the_description_stays_byte_for_byte_whatever_its_line_endings() {
+        for base in [
+            "[board]\nname = \"x\"",
+            "[board]\r\nname = \"x\"\r\n",
+            "[board]\nname = \"x\"\n\n\n",
+        ] {
+            let one = with_table(base, "calibration.gyro", "b = 1\n");
+            let two = with_table(&one, "calibration.accel", "a = 1\n");
+            assert_eq!(description_text(&two), base);
+            assert_eq!(
+                description_hash(&two),
+                BoardRef::from_toml("", base).toml_hash
+            );
+            assert!(names_board(&BoardRef::from_toml("", base).toml_hash, &two));
+        }
     }
 
     #[test]

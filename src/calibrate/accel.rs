@@ -37,6 +37,8 @@ pub struct AccelFit {
     pub residual_rms_m_s2: f64,
     pub nominal_rms_m_s2: f64,
     pub windows: usize,
+    /// Mean board temperature of the windows (the zero's temperature), °C; NaN without one.
+    pub temp_c: f64,
 }
 
 fn unpack(p: &DVector<f64>) -> (Vector3<f64>, Matrix3<f64>) {
@@ -153,6 +155,9 @@ pub fn fit(windows: &[StillWindow], g: f64) -> Result<AccelFit> {
         bail!("the accelerometer fit's covariance is singular");
     };
     let (b, l) = unpack(&p);
+    if !(l[(0, 0)] > 0.0 && l[(1, 1)] > 0.0 && l[(2, 2)] > 0.0) {
+        bail!("the accelerometer fit did not converge to a triad (a scale came out ≤ 0)");
+    }
     let sd = |k: usize| (cov[(k, k)] * sigma2).sqrt();
     let mut l_sigma = Matrix3::zeros();
     for (k, &(a, c)) in L_INDEX.iter().enumerate() {
@@ -166,6 +171,7 @@ pub fn fit(windows: &[StillWindow], g: f64) -> Result<AccelFit> {
         residual_rms_m_s2: (r.norm_squared() / m.len() as f64).sqrt(),
         nominal_rms_m_s2: nominal_rms,
         windows: m.len(),
+        temp_c: windows.iter().map(|w| w.temp_mean_c).sum::<f64>() / windows.len() as f64,
     })
 }
 

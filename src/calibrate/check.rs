@@ -188,9 +188,16 @@ pub fn check_unit(base: &Board, seed: u64) -> Result<UnitCheck> {
     let m_fit = fa.correction.transpose() * fa.correction;
     let m_true = c_true.transpose() * c_true;
     for i in 0..3 {
-        // d(LᵀL)ᵢᵢ ≈ 2·dLᵢᵢ: twice the diagonal's σ.
-        let s = 2.0 * fa.correction_sigma[(i, i)];
-        accel_worst = accel_worst.max((m_fit[(i, i)] - m_true[(i, i)]).abs() / s);
+        for j in 0..=i {
+            // d(LᵀL)ᵢⱼ ≈ dLᵢⱼ·Lⱼⱼ + Lᵢᵢ·dLⱼᵢ… to first order about L ≈ I: twice the diagonal's
+            // σ on the diagonal, the sum of the two terms' σ off it (the non-orthogonality).
+            let s = if i == j {
+                2.0 * fa.correction_sigma[(i, i)]
+            } else {
+                fa.correction_sigma[(i, j)] + fa.correction_sigma[(j, i)]
+            };
+            accel_worst = accel_worst.max((m_fit[(i, j)] - m_true[(i, j)]).abs() / s);
+        }
     }
     let (_, cg_true) = super::true_triad(&e, Channel::Wx, 25.0);
     let zg_true = cal.motion.gyro_true_zero_rad_s;

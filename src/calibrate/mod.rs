@@ -197,8 +197,8 @@ fn accel_table(s: &Series, f: &accel::AccelFit) -> String {
         num(f.residual_rms_m_s2 / g)
     ));
     t.push_str(&format!("windows = {}\n", f.windows));
-    if let Some(tc) = mean_temp(s) {
-        t.push_str(&format!("temperature_c = {tc:.2}\n"));
+    if f.temp_c.is_finite() {
+        t.push_str(&format!("temperature_c = {:.2}\n", f.temp_c));
     }
     t
 }
@@ -433,7 +433,11 @@ fn temperature_report(s: &Series, fits: &[temperature::TemperatureFit]) -> Strin
             },
             f.held_out_rms_si * u,
             f.uncompensated_rms_si * u,
-            f.uncompensated_rms_si / f.held_out_rms_si.max(1e-300)
+            if f.held_out_rms_si > 0.0 {
+                f.uncompensated_rms_si / f.held_out_rms_si
+            } else {
+                f64::NAN
+            }
         ));
     }
     out.push_str(&format!("  (model chosen per channel among degrees 0–{} with and without dT/dt by 5-fold held-out error over {} s blocks)\n", temperature::MAX_DEGREE, temperature::BLOCK_S));

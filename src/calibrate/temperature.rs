@@ -53,6 +53,8 @@ pub struct TemperatureFit {
 
 /// One-second means of the run: (t, T, dT/dt, six channels' zero readings).
 struct Seconds {
+    /// Seconds left out for a non-finite temperature.
+    skipped: usize,
     t_s: Vec<f64>,
     temp_c: Vec<f64>,
     rate_c_s: Vec<f64>,
@@ -92,6 +94,7 @@ fn seconds(s: &Series) -> Seconds {
     let per = (s.rate_hz.round() as usize).max(1);
     let g = crate::consts::STANDARD_GRAVITY_M_S2;
     let mut out = Seconds {
+        skipped: 0,
         t_s: Vec::new(),
         temp_c: Vec::new(),
         rate_c_s: Vec::new(),
@@ -109,13 +112,19 @@ fn seconds(s: &Series) -> Seconds {
         n += 1;
         if n == per {
             let m = acc.map(|x| x / n as f64);
+            acc = [0.0; 8];
+            n = 0;
+            // A second with a missing (NaN) temperature reading says nothing of the zero's
+            // temperature: left out, counted.
+            if !m[6].is_finite() {
+                out.skipped += 1;
+                continue;
+            }
             for (zero, &mean) in out.zero_si.iter_mut().zip(&m) {
                 zero.push(mean);
             }
             out.temp_c.push(m[6]);
             out.t_s.push(m[7]);
-            acc = [0.0; 8];
-            n = 0;
         }
     }
     out.rate_c_s = centred_rate_c_s(&out.t_s, &out.temp_c);
@@ -148,6 +157,13 @@ pub fn fit(s: &Series) -> Result<Vec<TemperatureFit>> {
         );
     }
     let sec = seconds(s);
+    if sec.skipped > 0 {
+        eprintln!(
+            "lowcost-ins: warning: {}: {} seconds left out of the temperature fit for a \
+             non-finite temperature reading",
+            s.source, sec.skipped
+        );
+    }
     if sec.t_s.len() < 600 {
         bail!(
             "{}: {} s of data; a temperature fit needs a chamber run of at least 10 minutes",

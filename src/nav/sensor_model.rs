@@ -41,6 +41,9 @@ pub struct SensorModel {
     /// calibration's); None: the zero is the nominal one and a temperature model gives the
     /// whole offset.
     zero_temp_c: [Option<f64>; MOTION],
+    /// The board temperature's rate when the Null found the zeros, °C/s: a zero measured
+    /// while the board warms holds the rate term of that moment too.
+    zero_rate_c_s: f64,
     si_per_tick: [f64; CHANNEL_COUNT],
     /// Offsets subtracted from SI sources (zero until nulled).
     si_accel_offset_m_s2: Vector3<f64>,
@@ -61,7 +64,12 @@ impl SensorModel {
             if let Some(t) = triad {
                 for k in 0..3 {
                     zero_ticks[offset + k] += t.zero_offset_si[k] / si_per_tick[offset + k];
-                    zero_temp_c[offset + k] = t.temp_c;
+                    // A zero without its temperature is taken as the reference's (25 °C),
+                    // so a temperature model never adds its whole offset on top of it.
+                    zero_temp_c[offset + k] = Some(
+                        t.temp_c
+                            .unwrap_or(crate::source::sim::errors::TEMP_REFERENCE_C),
+                    );
                 }
             }
         }
@@ -69,6 +77,7 @@ impl SensorModel {
             board,
             zero_ticks,
             zero_temp_c,
+            zero_rate_c_s: 0.0,
             si_per_tick,
             si_accel_offset_m_s2: Vector3::zeros(),
             si_gyro_offset_rad_s: Vector3::zeros(),
@@ -140,6 +149,9 @@ impl SensorModel {
             };
             self.zero_temp_c[i] = Some(temp_c);
         }
+        // The gyros' zeros (and a level Null's accelerometers') now hold the rate term of the
+        // Null's moment; the triads not nulled keep a calibration's zero, found at rest.
+        self.zero_rate_c_s = self.temp_rate.rate_c_s();
         self.temp_ref_c = Some(temp_c);
     }
 
@@ -273,6 +285,88 @@ mod tests {
         assert!((imu.accel_body_m_s2.z - (STANDARD_GRAVITY_M_S2 - 0.2 * tick_ax)).abs() < 1e-9);
         assert!(imu.gyro_body_rad_s.norm() < 1e-12);
         assert_eq!(model.temp_ref_c(), Some(25.0));
+    }
+
+    #[test]
+    fn a_calibrated_board_reads_through_its_zeros_correction_and_temperature_model() {
+        use crate::board::calibration::{Calibration, TemperatureModel, TriadCalibration};
+        use nalgebra::Matrix3;
+        let mut board = BoardSpec::seed_board();
+        let tick_ax = board.si_per_tick(Channel::Ax);
+        let tick_wx = board.si_per_tick(Channel::Wx);
+        // Accelerometers: zero 10 ticks up on x, x read 2 % high; gyro x: a zero of 5 ticks
+        // at 30 °C and 0.01 rad/s per °C from it.
+        let mut accel = TriadCalibration::identity();
+        accel.zero_offset_si = Vector3::new(10.0 * tick_ax, 0.0, 0.0);
+        accel.correction = Matrix3::from_diagonal(&Vector3::new(1.0 / 1.02, 1.0, 1.0));
+        let mut gyro = TriadCalibration::identity();
+        gyro.zero_offset_si = Vector3::new(5.0 * tick_wx, 0.0, 0.0);
+        gyro.temp_c = Some(30.0);
+        let mut cal = Calibration {
+            accel: Some(accel),
+            gyro: Some(gyro),
+            ..Calibration::default()
+        };
+        cal.temperature[3] = Some(TemperatureModel {
+            coefficients_si: vec![0.0, 0.01],
+            rate_coefficient_si_per_c_s: 0.0,
+        });
+        board.calibration = cal;
+        let wp = board.working_point_ticks();
+        let temp_ticks = |c: f64| board.si_to_ticks(Channel::Temp, c);
+        let mut model = SensorModel::new(board.clone());
+        let at = |ax_ticks: f64, wx_ticks: f64, temp: u16| {
+            Reading::Ticks(RawSample {
+                seq: 0,
+                t_s: 0.0,
+                ticks: [
+                    (wp + ax_ticks) as u16,
+                    wp as u16,
+                    wp as u16,
+                    (wp + wx_ticks) as u16,
+                    wp as u16,
+                    wp as u16,
+                    temp,
+                ],
+            })
+        };
+        let t30 = temp_ticks(30.0);
+        let temp_c = board.ticks_to_si(Channel::Temp, f64::from(t30));
+        // 112 ticks on x = the 10-tick zero plus 102 ticks read 2 % high: 100 ticks.
+        let imu = model.to_si(&at(112.0, 5.0, t30));
+        assert!(
+            (imu.accel_body_m_s2.x - 100.0 * tick_ax).abs() < 1e-9,
+            "{}",
+            imu.accel_body_m_s2.x
+        );
+        // At the zero's own temperature the gyro reads its zero as nothing; warmer by ΔT it
+        // reads the model's 0.01·ΔT less.
+        let expected = -0.01 * (temp_c - 30.0);
+        assert!(
+            (imu.gyro_body_rad_s.x - expected).abs() < 1e-9,
+            "{}",
+            imu.gyro_body_rad_s.x
+        );
+        let t40 = temp_ticks(40.0);
+        let warm_c = board.ticks_to_si(Channel::Temp, f64::from(t40));
+        let imu = model.to_si(&at(112.0, 5.0, t40));
+        assert!((imu.gyro_body_rad_s.x + 0.01 * (warm_c - 30.0)).abs() < 1e-9);
+        // A level Null through the correction: the nulled board reads +1 g on z and no
+        // rate, whatever the correction.
+        let g = STANDARD_GRAVITY_M_S2;
+        let mean = [
+            wp + 40.0,
+            wp,
+            wp + g / board.si_per_tick(Channel::Az),
+            wp + 7.0,
+            wp,
+            wp,
+            f64::from(t40),
+        ];
+        model.adopt_null(&mean, Some(g));
+        let (f, w) = model.corrected_means(&mean);
+        assert!((f - Vector3::new(0.0, 0.0, g)).norm() < 1e-9, "{f}");
+        assert!(w.norm() < 1e-12, "{w}");
     }
 
     #[test]

@@ -45,9 +45,13 @@ pub fn header_for(
         rate_hz: source.rate_hz(),
         start_utc: utc_now_iso8601(),
         source: source.describe(),
-        board: raw
-            .ticks
-            .then(|| BoardRef::from_toml(&board.name, board_toml)),
+        // The board's description, without its calibration tables: the ticks depend on the
+        // board, not on what was fitted for it (for a board file without them, the hash of
+        // the whole text, as before).
+        board: raw.ticks.then(|| BoardRef {
+            name: board.name.clone(),
+            toml_hash: crate::board::calibration::description_hash(board_toml),
+        }),
         reading,
         channels,
         truth: source.has_truth(),
