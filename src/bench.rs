@@ -10,7 +10,8 @@
 //!    recording reader, in MB/s, beside a plain `read` of the same bytes (the speed of the
 //!    disk, or of the page cache that holds the file just written).
 //! 3. The parts alone, on 60 s of records held in memory: the simulator's and the navigation
-//!    core's throughput in records per second, each as a multiple of the sample rate.
+//!    core's throughput in records per second, each as a multiple of the sample rate; and
+//!    `allan` on `--hours` at `--rate` held in memory (issue 12: an hour at 500 Hz in < 2 s).
 //!
 //! A bench command rather than a timed test: these machines are shared, so the figures are
 //! printed for a person to read, never asserted.
@@ -247,6 +248,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         replay(args, duration_s, wall_s, tmp.path())?;
     }
     import_speed(tmp.path())?;
+    allan_speed(duration_s, args.rate)?;
 
     // The parts alone, on one minute of records in memory.
     let part_s = 60.0f64.min(duration_s);
@@ -299,6 +301,66 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         "  filter's cost      {:10.3} µs per record  (both modes ×{:.2} the levelling alone)",
         (both_s - lev_s) / n * 1e6,
         both_s / lev_s
+    )?;
+    Ok(())
+}
+
+/// `allan`'s analysis alone (all six channels: octave τ, overlapping estimator, the fits) on
+/// `duration_s` at `rate_hz` of white noise and a random walk held in memory — the data are
+/// made before the clock starts.
+fn allan_speed(duration_s: f64, rate_hz: f64) -> Result<()> {
+    use nalgebra::Vector3;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, StandardNormal};
+    let n = (duration_s * rate_hz) as usize;
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(12);
+    let mut walk = [0.0f64; 6];
+    let mut draw = |k: usize, rng: &mut rand_pcg::Pcg64Mcg| -> f64 {
+        let [w, r]: [f64; 2] = [StandardNormal.sample(rng), StandardNormal.sample(rng)];
+        walk[k] += 1e-4 * r;
+        1e-2 * w + walk[k]
+    };
+    let mut accel = Vec::with_capacity(n);
+    let mut gyro = Vec::with_capacity(n);
+    for _ in 0..n {
+        accel.push(Vector3::new(
+            draw(0, &mut rng),
+            draw(1, &mut rng),
+            9.81 + draw(2, &mut rng),
+        ));
+        gyro.push(Vector3::new(
+            draw(3, &mut rng),
+            draw(4, &mut rng),
+            draw(5, &mut rng),
+        ));
+    }
+    let series = crate::series::Series {
+        source: "bench: white noise and a random walk".into(),
+        rate_hz,
+        t_s: (0..n).map(|i| i as f64 / rate_hz).collect(),
+        accel_m_s2: accel,
+        gyro_rad_s: gyro,
+        temp_c: vec![f64::NAN; n],
+        board: None,
+        recorded_board: None,
+        sim_seed: None,
+        missing_records: 0,
+        first_gap_t_s: None,
+    };
+    let settings = crate::allan::AllanSettings::default();
+    let tau0_s = 1.0 / rate_hz;
+    let t0 = Instant::now();
+    let sizes = crate::allan::checks::cluster_sizes(&series, tau0_s, None, &settings)?;
+    let analysis = crate::allan::analyse(&series, tau0_s, &sizes, settings)?;
+    let s = t0.elapsed().as_secs_f64();
+    outln!(
+        "allan (6 channels × {n} samples, {} octave τ, overlapping, fits included):",
+        sizes.len()
+    )?;
+    // The fitted white noise is printed so the work cannot be optimised away.
+    outln!(
+        "  analysis           {s:8.3} s   (target < 2 s for an hour at 500 Hz; ax white noise {:.4} /√Hz)",
+        analysis.channels[0].fit.white_n
     )?;
     Ok(())
 }

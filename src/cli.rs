@@ -51,6 +51,30 @@ pub enum Cmd {
     /// Score the navigation modes against optical truth: BROAD benchmark trials (files or
     /// directories of `.csv`/`.csv.gz`), beside the published filters on the same files.
     Score(ScoreArgs),
+    /// Allan deviation of a static recording (any source): white noise, bias instability and
+    /// rate random walk per channel in datasheet units; a board file, log–log curves.
+    Allan(AllanArgs),
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct AllanArgs {
+    #[command(flatten)]
+    pub series: SeriesArgs,
+    /// Longest averaging time τ, s (default: the longest with 8 clusters, an eighth of the
+    /// recording).
+    #[arg(long, value_name = "S", value_parser = parse_duration_s, allow_negative_numbers = true)]
+    pub max_tau: Option<f64>,
+    /// Write a copy of the board file with each motion part's noise_density,
+    /// bias_instability and rate_random_walk replaced by the measured figures, marked.
+    #[arg(long, value_name = "OUT.toml")]
+    pub write_board: Option<PathBuf>,
+    /// The board file --write-board copies (default: the one the source was read with; needed
+    /// for another IMU's log).
+    #[arg(long, value_name = "NAME|FILE.toml", requires = "write_board")]
+    pub template: Option<PathBuf>,
+    /// Write the log–log Allan curves to this .rrd file.
+    #[arg(long, value_name = "FILE.rrd")]
+    pub save: Option<PathBuf>,
 }
 
 #[derive(Debug, Clone, Args)]

@@ -18,6 +18,7 @@ macro_rules! outln {
 }
 
 pub mod accuracy;
+pub mod allan;
 pub mod app;
 pub mod attitude;
 pub mod bench;

@@ -80,6 +80,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             lowcost_ins::accuracy::report(args.seeds, args.board.as_deref(), args.part)
         }
         Some(Cmd::Score(args)) => lowcost_ins::score::run(&args.paths),
+        Some(Cmd::Allan(args)) => lowcost_ins::allan::command::run(&args),
         Some(Cmd::Convert(args)) => commands::convert(&args),
         Some(Cmd::Record(args)) => commands::record(&args, &stop_on_ctrl_c()?),
         Some(Cmd::Replay(args)) => {

@@ -6,8 +6,10 @@
 //! - [`paths`]: the recording's entity paths;
 //! - [`blueprint`]: the default layout stored in the recording;
 //! - [`logger`]: navigation records → Rerun entities; [`mode_series`]: each mode's series;
-//! - [`sink`]: where the recording goes (viewer, file, memory).
+//! - [`sink`]: where the recording goes (viewer, file, memory);
+//! - [`allan_plot`]: the log–log Allan curves of `allan --save`.
 
+pub mod allan_plot;
 pub mod attitude_view;
 pub mod blueprint;
 pub mod cockpit;
