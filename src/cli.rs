@@ -54,6 +54,9 @@ pub enum Cmd {
     /// Fit the board unit's calibration from recordings (multi-position, rate table,
     /// temperature chamber) into a board file for `--board`.
     Calibrate(CalibrateArgs),
+    /// Allan deviation of a static recording (any source): white noise, bias instability and
+    /// rate random walk per channel in datasheet units; a board file, log–log curves.
+    Allan(AllanArgs),
 }
 
 #[derive(Debug, Args)]
@@ -109,6 +112,27 @@ pub struct CalibrateGyroArgs {
     pub table: String,
     #[arg(long, value_name = "OUT.toml")]
     pub board_out: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct AllanArgs {
+    #[command(flatten)]
+    pub series: SeriesArgs,
+    /// Longest averaging time τ, s (default: the longest with 8 clusters, an eighth of the
+    /// recording).
+    #[arg(long, value_name = "S", value_parser = parse_duration_s, allow_negative_numbers = true)]
+    pub max_tau: Option<f64>,
+    /// Write a copy of the board file with each motion part's noise_density,
+    /// bias_instability and rate_random_walk replaced by the measured figures, marked.
+    #[arg(long, value_name = "OUT.toml")]
+    pub write_board: Option<PathBuf>,
+    /// The board file --write-board copies (default: the one the source was read with; needed
+    /// for another IMU's log).
+    #[arg(long, value_name = "NAME|FILE.toml", requires = "write_board")]
+    pub template: Option<PathBuf>,
+    /// Write the log–log Allan curves to this .rrd file.
+    #[arg(long, value_name = "FILE.rrd")]
+    pub save: Option<PathBuf>,
 }
 
 #[derive(Debug, Clone, Args)]

@@ -81,6 +81,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Some(Cmd::Score(args)) => lowcost_ins::score::run(&args.paths),
         Some(Cmd::Calibrate(args)) => lowcost_ins::calibrate::run(&args),
+        Some(Cmd::Allan(args)) => lowcost_ins::allan::command::run(&args),
         Some(Cmd::Convert(args)) => commands::convert(&args),
         Some(Cmd::Record(args)) => commands::record(&args, &stop_on_ctrl_c()?),
         Some(Cmd::Replay(args)) => {
