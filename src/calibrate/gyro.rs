@@ -55,8 +55,8 @@ pub struct GyroFit {
 /// The windows a table scenario defines, measured in `series` (same time origin).
 pub fn rate_windows(series: &Series, table: &Scenario) -> Result<Vec<RateWindow>> {
     // The table's times run from the recording's start.
-    let t0 = series.t_s.first().copied().unwrap_or(0.0);
-    let end_s = series.t_s.last().copied().unwrap_or(0.0) - t0;
+    let start_s = series.t_s.first().copied().unwrap_or(0.0);
+    let end_s = series.t_s.last().copied().unwrap_or(0.0) - start_s;
     let mut windows = Vec::new();
     let mut t0 = 0.0;
     for (k, seg) in table.segments.iter().enumerate() {
@@ -83,8 +83,8 @@ pub fn rate_windows(series: &Series, table: &Scenario) -> Result<Vec<RateWindow>
         let pose = table.pose_at(0.5 * (a + b));
         let up_body = EulerAngles::to_rotation(pose.angles).inverse() * Vector3::z();
         let rate_body_rad_s = up_body * rate_dps.to_radians();
-        let i0 = series.t_s.partition_point(|&t| t - t0 < a);
-        let i1 = series.t_s.partition_point(|&t| t - t0 < b);
+        let i0 = series.t_s.partition_point(|&t| t - start_s < a);
+        let i1 = series.t_s.partition_point(|&t| t - start_s < b);
         let n = i1 - i0;
         if n < 10 {
             continue;
