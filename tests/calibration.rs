@@ -214,6 +214,9 @@ fn the_three_fits_chain_into_one_board_file_the_navigation_reads() {
         !ok && err.contains("fitted on the simulated unit of seed 4"),
         "{err}"
     );
+    // The reports that simulate many units refuse one unit's calibration.
+    let (ok, _, err) = run(&["drift", "--seeds", "2", "--board", t.to_str().unwrap()]);
+    assert!(!ok && err.contains("simulates many"), "{err}");
     // A board file whose description changed after the calibration is refused.
     let edited = text.replacen("gain = 2.2 ", "gain = 2.3 ", 1);
     assert_ne!(edited, text);

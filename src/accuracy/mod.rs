@@ -283,6 +283,7 @@ pub fn report(
 ) -> Result<()> {
     use crate::cli::AccuracyPart;
     let board = Arc::new(crate::app::board(board)?.description);
+    board.spec.calibration.refuse_for_many_units("accuracy")?;
     let seeds: Vec<u64> = (1..=seeds).collect();
     let n = seeds.len();
     outln!(

@@ -152,6 +152,20 @@ pub struct Calibration {
 }
 
 impl Calibration {
+    /// Refuse a calibrated board where many simulated units run on it (`drift`, `accuracy`):
+    /// a calibration belongs to one unit, and applied to the others it would be wrong for
+    /// each of them.
+    pub fn refuse_for_many_units(&self, command: &str) -> Result<()> {
+        if self.is_empty() {
+            return Ok(());
+        }
+        bail!(
+            "the board file holds a calibration of one unit, and `{command}` simulates many: \
+             pass the board without its calibration tables (`calibrate check` calibrates each \
+             unit it simulates)"
+        )
+    }
+
     pub fn is_empty(&self) -> bool {
         self.accel.is_none() && self.gyro.is_none() && self.temperature.iter().all(Option::is_none)
     }

@@ -237,7 +237,7 @@ pub fn check_unit(base: &Board, seed: u64) -> Result<UnitCheck> {
 /// `calibrate check`: over seeds, printed.
 pub fn run(board: Option<&std::path::Path>, seeds: u64) -> Result<()> {
     let base = crate::app::board(board)?;
-    if base.description.spec.calibration != Default::default() {
+    if !base.description.spec.calibration.is_empty() {
         return Err(anyhow!(
             "calibrate check starts from an uncalibrated board file; this one has a calibration"
         ));

@@ -145,6 +145,11 @@ pub fn run(args: &DriftArgs) -> Result<()> {
     // A board file with a mistake, or a directory that cannot be made, fails now, not after
     // the experiments.
     let loaded = crate::app::board(args.board.as_deref())?;
+    loaded
+        .description
+        .spec
+        .calibration
+        .refuse_for_many_units("drift")?;
     // Table 5 was fitted on the seed's board; another board's figures are its own, and there
     // its cells check them like the others.
     let table5_role = if loaded.toml == crate::board::description::SEED_BOARD_TOML {
