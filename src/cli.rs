@@ -427,6 +427,10 @@ pub struct StartArgs {
     /// Null, Initialize at once.
     #[arg(long, value_name = "S", default_value_t = DEFAULT_NULL_S, value_parser = parse_non_negative_s, allow_negative_numbers = true)]
     pub null_s: f64,
+    /// The IMU's calibration: the tables `calibrate accel|gyro|temperature … --board-out`
+    /// wrote from a log of this IMU, applied to every record before the Null.
+    #[arg(long, value_name = "FILE.toml")]
+    pub calibration: Option<PathBuf>,
 }
 
 #[derive(Debug, Clone, Args)]

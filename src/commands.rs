@@ -126,11 +126,15 @@ fn si_session(
     out: &OutputArgs,
 ) -> Result<Session> {
     let source = StartSchedule::new(source, start.null_s, nav.feedback == OnOff::On);
+    // SI sources do not use the board's analog chain; the seed's board is what the
+    // navigation is built with, carrying the IMU's own calibration if one is given.
+    let mut board = app::board(None)?;
+    if let Some(path) = &start.calibration {
+        board.description.spec.calibration = crate::board::calibration::load_si_calibration(path)?;
+    }
     Ok(Session {
         source: Box::new(source),
-        // SI sources do not use the board's analog chain; the seed's board is what the
-        // navigation is built with.
-        board: app::board(None)?,
+        board,
         nav: nav.clone(),
         out: out.clone(),
     })

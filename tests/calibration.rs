@@ -391,3 +391,92 @@ fn a_log_with_nan_samples_names_the_line_it_skips() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn an_imu_in_si_units_is_calibrated_from_its_log_and_navigated_with_the_tables() {
+    use lowcost_ins::cli::{LayoutArgs, SeriesArgs};
+    use lowcost_ins::series::Series;
+    let dir = std::env::temp_dir().join(format!("lowcost-cal-si-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    // The simulated board's multi-position run written as another IMU's CSV log (SI units).
+    let s = Series::load(&SeriesArgs {
+        file: None,
+        layout: LayoutArgs {
+            preset: None,
+            columns: None,
+        },
+        scenario: Some("multipos".into()),
+        rate: 100.0,
+        duration: None,
+        seed: 5,
+        board: None,
+    })
+    .unwrap();
+    let mut csv = String::from("t,gx,gy,gz,ax,ay,az,temp\n");
+    for i in 0..s.len() {
+        let (w, a) = (s.gyro_rad_s[i], s.accel_m_s2[i]);
+        csv.push_str(&format!(
+            "{:.4},{:.7},{:.7},{:.7},{:.6},{:.6},{:.6},{:.3}\n",
+            s.t_s[i], w.x, w.y, w.z, a.x, a.y, a.z, s.temp_c[i]
+        ));
+    }
+    std::fs::write(p("imu.csv"), csv).unwrap();
+    let columns = "time=1:s,gyro=2..4:rad/s,accel=5..7:m/s2,temp=8,skip=1";
+    let (ok, out, err) = run(&[
+        "calibrate",
+        "accel",
+        &p("imu.csv"),
+        "--columns",
+        columns,
+        "--board-out",
+        &p("cal.toml"),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("18 still windows"), "{out}");
+    let text = std::fs::read_to_string(p("cal.toml")).unwrap();
+    assert!(
+        text.contains("board_hash = \"none: an IMU in SI units\""),
+        "{text}"
+    );
+    // The import applies it; a board file would not take it.
+    let (ok, _, err) = run(&[
+        "import",
+        &p("imu.csv"),
+        "--columns",
+        columns,
+        "--calibration",
+        &p("cal.toml"),
+        "--save",
+        &p("x.rrd"),
+    ]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = run(&[
+        "--scenario",
+        "still",
+        "--duration",
+        "5",
+        "--board",
+        &p("cal.toml"),
+        "--save",
+        &p("y.rrd"),
+    ]);
+    assert!(!ok, "a board run took an SI calibration");
+    assert!(err.contains("cal.toml"), "{err}");
+    // And the calibration makes the log's gravity the right length in every orientation.
+    let cal = lowcost_ins::board::calibration::load_si_calibration(&dir.join("cal.toml")).unwrap();
+    let a = cal.accel.unwrap();
+    let w = lowcost_ins::calibrate::windows::still_windows(&s);
+    let spread = |f: &dyn Fn(&nalgebra::Vector3<f64>) -> f64| {
+        w.iter()
+            .map(|w| (f(&w.accel_mean_m_s2) - 9.80665).abs())
+            .fold(0.0, f64::max)
+    };
+    let before = spread(&|m| m.norm());
+    let after = spread(&|m| a.apply(m).norm());
+    assert!(
+        after < before / 10.0,
+        "|f| − g: {before:.4} → {after:.4} m/s²"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -238,9 +238,19 @@ pub(crate) struct FileCalibration {
 impl FileCalibration {
     /// Into SI, checked against the description it sits in (`text`, the whole file).
     pub(crate) fn into_calibration(self, text: &str, file: &str) -> Result<Calibration> {
-        let hash = description_hash(text);
+        self.into_calibration_for(&description_hash(text), file)
+    }
+
+    fn into_calibration_for(self, hash: &str, file: &str) -> Result<Calibration> {
         let mut seeds = Vec::new();
         let mut check = |table: &str, p: &FileProvenance| -> Result<()> {
+            if p.board_hash == SI_SOURCE_HASH && hash != SI_SOURCE_HASH {
+                bail!(
+                    "{file}: [calibration.{table}] was fitted on an IMU in SI units ('{}'): \
+                     apply it with `import`/`serial --calibration FILE`, not to a board's ticks",
+                    p.fitted_from
+                );
+            }
             if p.board_hash != hash {
                 bail!(
                     "{file}: [calibration.{table}] was fitted on the board description {} \
@@ -318,6 +328,33 @@ impl FileCalibration {
         cal.sim_seed = seeds.first().and_then(|(_, s)| *s);
         Ok(cal)
     }
+}
+
+/// What the tables of an IMU in SI units (an imported log, a serial IMU) record as their
+/// board: such a source has no board description, and its calibration file holds the tables
+/// alone.
+pub const SI_SOURCE_HASH: &str = "none: an IMU in SI units";
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SiCalibrationFile {
+    calibration: FileCalibration,
+}
+
+/// Read the calibration of an IMU in SI units (`import`/`serial --calibration FILE`): a file
+/// of calibration tables alone, as `calibrate … --board-out` writes for such a source.
+pub fn load_si_calibration(path: &std::path::Path) -> Result<Calibration> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| anyhow::anyhow!("cannot read calibration file {name}: {e}"))?;
+    if !description_text(&text).trim().is_empty() {
+        bail!(
+            "{name} is a board file: its calibration is read with --board (for the ticks of that \
+             board); --calibration takes the tables `calibrate` writes for an IMU in SI units"
+        );
+    }
+    let file: SiCalibrationFile = crate::toml_file::parse(&text, &name)?;
+    file.calibration.into_calibration_for(SI_SOURCE_HASH, &name)
 }
 
 /// Format a float for the file: enough digits to round-trip what a fit can tell.

@@ -91,23 +91,17 @@ fn load(args: &SeriesArgs, out: Option<&Path>) -> Result<Series> {
     if s.is_empty() {
         bail!("{}: no samples", s.source);
     }
-    if out.is_some() && s.board.is_none() {
-        bail!(
-            "{}: a log in SI units has no board file to hold a calibration; the fit is printed \
-             without --board-out",
-            s.source
-        );
-    }
     Ok(s)
 }
 
 /// The board text a calibration is added to: the one the ticks were read with, checked
 /// against the board the recording names.
 fn base_text(s: &Series) -> Result<String> {
-    let board = s
-        .board
-        .as_ref()
-        .ok_or_else(|| anyhow!("{}: no board file", s.source))?;
+    // An IMU in SI units has no board description: its file holds the tables alone, read by
+    // `import`/`serial --calibration`.
+    let Some(board) = s.board.as_ref() else {
+        return Ok(String::new());
+    };
     if let Some(recorded) = &s.recorded_board
         && !calibration::names_board(&recorded.toml_hash, &board.toml)
     {
@@ -132,27 +126,43 @@ fn write(s: &Series, out: &Path, table: &str, body: &str) -> Result<()> {
 /// Write the board file, after reading it back: a file the navigation would refuse is never
 /// written.
 fn write_text(s: &Series, out: &Path, text: String) -> Result<()> {
-    crate::board::BoardDescription::parse(&text, &out.display().to_string())
+    let name = out.display().to_string();
+    if s.board.is_none() {
+        std::fs::write(out, &text).map_err(|e| anyhow!("cannot write {name}: {e}"))?;
+        crate::board::calibration::load_si_calibration(out).map_err(|e| {
+            let _ = std::fs::remove_file(out);
+            anyhow!("the calibration would not read back: {e}")
+        })?;
+        println!(
+            "Wrote {name} (the calibration of the IMU of {}; use it with `import`/`serial --calibration {name}`)",
+            s.source
+        );
+        return Ok(());
+    }
+    crate::board::BoardDescription::parse(&text, &name)
         .map_err(|e| anyhow!("the calibrated board would not read back: {e}"))?;
-    std::fs::write(out, &text).map_err(|e| anyhow!("cannot write {}: {e}", out.display()))?;
+    std::fs::write(out, &text).map_err(|e| anyhow!("cannot write {name}: {e}"))?;
     println!(
-        "Wrote {} (the board of {} with its calibration; use it with --board {})",
-        out.display(),
-        s.source,
-        out.display()
+        "Wrote {name} (the board of {} with its calibration; use it with --board {name})",
+        s.source
     );
     Ok(())
 }
 
 /// The provenance lines every table starts with.
 fn provenance(s: &Series, command: &str, what: &str) -> Result<String> {
-    let board = s.board.as_ref().ok_or_else(|| anyhow!("no board"))?;
+    let hash = s
+        .board
+        .as_ref()
+        .map_or(calibration::SI_SOURCE_HASH.to_string(), |b| {
+            calibration::description_hash(&b.toml)
+        });
     let mut t = format!(
         "# Fitted by `lowcost-ins calibrate {command}` from {what}.\n\
          fitted_from = {}\n\
          board_hash = \"{}\"\n",
         toml::Value::String(s.source.clone()),
-        calibration::description_hash(&board.toml)
+        hash
     );
     if let Some(seed) = s.sim_seed {
         t.push_str(&format!("sim_seed = {seed}\n"));

@@ -101,6 +101,7 @@ impl SensorModel {
             }
             Reading::Si(s) => {
                 self.si_source = true;
+                let s = self.si_calibrated(s);
                 let (a, w) = (s.accel_body_m_s2, s.gyro_body_rad_s);
                 [a.x, a.y, a.z, w.x, w.y, w.z, s.temp_c.unwrap_or(f64::NAN)]
             }
@@ -210,7 +211,45 @@ impl SensorModel {
         }
     }
 
-    fn si_corrected(&self, s: &SiSample) -> SiSample {
+    /// An SI record through the IMU's calibration (`--calibration`), if it has one: the
+    /// temperature models (from the temperature the triad's zero was found at, or their whole
+    /// offset without a triad — as for ticks), the zero offsets, the triads' corrections. The
+    /// Null then takes what is left of the gyros' zeros.
+    fn si_calibrated(&mut self, s: &SiSample) -> SiSample {
+        let cal = &self.board.calibration;
+        if cal.is_empty() {
+            return *s;
+        }
+        let rate_c_s = match s.temp_c {
+            Some(t) if cal.uses_temperature_rate() => self.temp_rate.update(s.t_s, t),
+            _ => 0.0,
+        };
+        let cal = &self.board.calibration;
+        let comp = |i: usize| match (&cal.temperature[i], s.temp_c) {
+            (Some(m), Some(t)) => {
+                let triad = if i < 3 { &cal.accel } else { &cal.gyro };
+                let reference = triad.map(|c| {
+                    m.zero_si(
+                        c.temp_c
+                            .unwrap_or(crate::source::sim::errors::TEMP_REFERENCE_C),
+                        0.0,
+                    )
+                });
+                m.zero_si(t, rate_c_s) - reference.unwrap_or(0.0)
+            }
+            _ => 0.0,
+        };
+        let a = s.accel_body_m_s2 - Vector3::new(comp(0), comp(1), comp(2));
+        let w = s.gyro_body_rad_s - Vector3::new(comp(3), comp(4), comp(5));
+        SiSample {
+            accel_body_m_s2: cal.accel.map_or(a, |c| c.apply(&a)),
+            gyro_body_rad_s: cal.gyro.map_or(w, |c| c.apply(&w)),
+            ..*s
+        }
+    }
+
+    fn si_corrected(&mut self, s: &SiSample) -> SiSample {
+        let s = &self.si_calibrated(s);
         SiSample {
             seq: s.seq,
             t_s: s.t_s,
