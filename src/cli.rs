@@ -385,8 +385,8 @@ pub struct ReplayArgs {
 #[derive(Debug, Clone, Args)]
 pub struct LayoutArgs {
     /// A known layout: xio, euroc, gnss-ins-sim (a directory of CSVs).
-    #[arg(long, value_name = "NAME")]
-    pub preset: Option<String>,
+    #[arg(long, value_name = "NAME", ignore_case = true)]
+    pub preset: Option<crate::source::import::PresetName>,
     /// A column mapping, e.g. "time=1:s,gyro=2..4:deg/s,accel=5..7:g,frame=frd,skip=1"
     /// (syntax in the README); with --preset, it changes the preset (e.g. "frame=flu").
     #[arg(long, value_name = "MAPPING")]

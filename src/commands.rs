@@ -13,7 +13,9 @@ use crate::progress::Progress;
 use crate::recording::{self, BoardRef, RecordingWriter, ReplaySource, header_for};
 use crate::sample::SourceItem;
 use crate::source::Source;
-use crate::source::import::{ImportSource, ImportSpec, Layout, LineDecoder, detect_preset};
+use crate::source::import::{
+    ImportSource, ImportSpec, Layout, LineDecoder, PresetName, detect_preset,
+};
 use crate::source::schedule::StartSchedule;
 use crate::source::serial::{SerialConfig, SerialImuSource};
 use anyhow::{Result, anyhow, bail};
@@ -23,21 +25,20 @@ use std::path::Path;
 /// The layout of an IMU's lines: `--preset`, `--columns`, both (the mapping changes the
 /// preset), or for a file whose header gives it away, the preset it matches.
 pub(crate) fn import_spec(layout: &LayoutArgs, path: Option<&Path>) -> Result<ImportSpec> {
-    let text = match given_layout(layout) {
-        Some(text) => text,
-        None => match path.and_then(detect_preset) {
-            Some(p) => {
-                eprintln!("lowcost-ins: the log looks like the '{p}' layout (--preset {p})");
-                p.to_string()
-            }
-            None => bail!(
-                "{}say how the log's columns are laid out: --preset {} or --columns MAPPING (see the README)",
-                path.map(undetected).unwrap_or_default(),
-                crate::source::import::presets::names().join("|")
-            ),
-        },
-    };
-    ImportSpec::parse(&text).map_err(|e| anyhow!("--columns/--preset: {e}"))
+    if let Some(spec) = given_layout(layout) {
+        return spec;
+    }
+    match path.and_then(detect_preset) {
+        Some(p) => {
+            eprintln!("lowcost-ins: the log looks like the '{p}' layout (--preset {p})");
+            Ok(p.spec())
+        }
+        None => bail!(
+            "{}say how the log's columns are laid out: --preset {} or --columns MAPPING (see the README)",
+            path.map(undetected).unwrap_or_default(),
+            crate::source::import::presets::names().join("|")
+        ),
+    }
 }
 
 /// Whether `import` reads its path as a directory of files (the gnss-ins-sim layout), each of
@@ -47,20 +48,27 @@ pub fn reads_a_directory(args: &ImportArgs) -> bool {
         return false;
     }
     match given_layout(&args.layout) {
-        Some(text) => ImportSpec::parse(&text).is_ok_and(|s| s.layout == Layout::GnssInsSimDir),
-        None => detect_preset(&args.path) == Some("gnss-ins-sim"),
+        Some(spec) => spec.is_ok_and(|s| s.layout == Layout::GnssInsSimDir),
+        None => detect_preset(&args.path) == Some(PresetName::GnssInsSim),
     }
 }
 
-/// The mapping the layout flags give, if any: `--preset`, `--columns`, or both (the columns
-/// then change the preset).
-fn given_layout(layout: &LayoutArgs) -> Option<String> {
-    match (&layout.preset, &layout.columns) {
-        (Some(p), Some(c)) => Some(format!("preset={p},{c}")),
-        (Some(p), None) => Some(p.clone()),
-        (None, Some(c)) => Some(c.clone()),
-        (None, None) => None,
-    }
+/// The layout the flags give, if any: `--preset`, `--columns`, or both (the columns then
+/// change the preset).
+fn given_layout(layout: &LayoutArgs) -> Option<Result<ImportSpec>> {
+    let columns = layout.columns.as_deref();
+    let spec = match (layout.preset, columns) {
+        (Some(p), Some(c)) => {
+            let base = p.spec();
+            base.map
+                .with_overrides(c)
+                .map(|map| ImportSpec { map, ..base })
+        }
+        (Some(p), None) => Ok(p.spec()),
+        (None, Some(c)) => ImportSpec::parse(c),
+        (None, None) => return None,
+    };
+    Some(spec.map_err(|e| anyhow!("--columns/--preset: {e}")))
 }
 
 /// What a log whose layout was not recognised is, where that helps: "X is a directory, …; ".
@@ -95,7 +103,7 @@ pub fn import(args: &ImportArgs, out: &OutputArgs) -> Result<Session> {
     let spec = import_spec(&args.layout, Some(&args.path))?;
     if let Some(given) = &args.layout.preset
         && let Some(looks) = detect_preset(&args.path)
-        && looks != given.as_str()
+        && looks != *given
     {
         eprintln!(
             "lowcost-ins: warning: {} looks like the '{looks}' layout, not '{given}'; its columns are read as '{given}' says",

@@ -91,7 +91,7 @@ impl FrontEnd {
             if (ticks == 0 || ticks >= self.max_ticks) && !self.at_rail_reported[k] {
                 self.at_rail_reported[k] = true;
                 events.push(NavEvent::AtRail {
-                    channel: CHANNELS[k].name(),
+                    channel: CHANNELS[k],
                     ticks,
                 });
             }

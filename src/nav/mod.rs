@@ -21,6 +21,7 @@ pub mod sensor_model;
 pub mod solution;
 pub mod strapdown;
 
+use crate::board::channel::Channel;
 use crate::sample::{Command, Reading, SiSample, SourceItem};
 use filter::{Filter, FilterDiagnostics, FilterEvent, FilterSettings};
 use front_end::FrontEnd;
@@ -118,7 +119,7 @@ pub enum NavEvent {
     /// A channel read the converter's rail (0 or full scale) for the first time: its values
     /// are clipped from here on (a gain too high, or a motion beyond the range).
     AtRail {
-        channel: &'static str,
+        channel: Channel,
         ticks: u16,
     },
     Filter(FilterEvent),
@@ -326,11 +327,11 @@ mod tests {
             events,
             [
                 NavEvent::AtRail {
-                    channel: "az",
+                    channel: Channel::Az,
                     ticks: 4095
                 },
                 NavEvent::AtRail {
-                    channel: "wy",
+                    channel: Channel::Wy,
                     ticks: 0
                 }
             ]

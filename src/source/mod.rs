@@ -6,6 +6,7 @@
 //! run is reproducible), live sources are never held up (a record that finds the queue full
 //! is dropped, counted and reported).
 
+pub mod common;
 pub mod import;
 pub mod schedule;
 pub mod serial;

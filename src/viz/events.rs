@@ -73,8 +73,9 @@ pub fn describe(e: &NavEvent) -> (EventLevel, String) {
         NavEvent::AtRail { channel, ticks } => (
             EventLevel::Warn,
             format!(
-                "channel {channel} reads {ticks} ticks, the converter's {} rail: its values are clipped \
+                "channel {} reads {ticks} ticks, the converter's {} rail: its values are clipped \
                  (a gain too high for the range, or a motion beyond it)",
+                channel.name(),
                 if *ticks == 0 { "bottom" } else { "top" }
             ),
         ),

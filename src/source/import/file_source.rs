@@ -16,22 +16,22 @@ use super::EventLevel;
 use super::gnss_ins_sim::SimDir;
 use super::gps_file::FileFix;
 use super::lines::{LogLines, count_lines};
-use super::reader::{Geodetic, ImuValues, LineDecoder, LineOutcome};
+use super::reader::{ColumnGroup, Geodetic, ImuValues, LineDecoder, LineOutcome};
 use super::skip::{SkipCounts, SkipKind};
 use super::spec::{ImportSpec, Layout};
 use super::timeline::{
-    HeldFate, TimeEvent, TimeVerdict, Timeline, TimelineStats, WARMUP_INTERVALS, estimate_period_s,
+    HeldFate, HoldingTimeline, TimeEvent, TimelineStats, WARMUP_INTERVALS, estimate_period_s,
 };
 use crate::sample::RawChannels;
 use crate::sample::{GpsFix, Reading, SourceItem};
+use crate::source::common::{NoteBudget, Offer};
 use crate::source::{Delivery, Source};
 use anyhow::{Context, Result, anyhow, bail};
 use std::collections::VecDeque;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// Notes of one kind given one by one; the rest are counted in the summary.
-pub const NOTES_PER_KIND: u64 = 20;
+pub use crate::source::common::NOTES_PER_KIND;
 /// The rate assumed for a log with a single sample (no interval to measure), Hz.
 pub const FALLBACK_RATE_HZ: f64 = 100.0;
 /// Earth radius of the flat-earth conversion of GPS positions to the world frame, m (as the
@@ -59,7 +59,7 @@ pub struct ImportSummary {
     /// Notes not given one by one (beyond [`NOTES_PER_KIND`] of their kind).
     pub notes_not_shown: u64,
     /// Optional column groups the log does not have ("mag").
-    pub left_out: Vec<&'static str>,
+    pub left_out: Vec<ColumnGroup>,
     /// The rate the source announced, Hz.
     pub rate_hz: f64,
     pub timeline: TimelineStats,
@@ -120,7 +120,7 @@ enum NoteKind {
 impl NoteKind {
     fn index(self) -> usize {
         match self {
-            NoteKind::Skip(k) => SkipKind::ALL.iter().position(|a| *a == k).unwrap_or(0),
+            NoteKind::Skip(k) => k.index(),
             NoteKind::Jump => SkipKind::ALL.len(),
             NoteKind::Restart => SkipKind::ALL.len() + 1,
         }
@@ -156,23 +156,24 @@ struct Scan {
     /// Lines with text before the first data line.
     header_lines: u64,
     /// Optional column groups the log lacks.
-    left_out: Vec<&'static str>,
+    left_out: Vec<ColumnGroup>,
 }
 
-/// An imported log; see the module documentation.
-/// A sample the timeline holds back until the next one shows whether its time is right.
-struct HeldSample {
+/// A sample through the timeline (which may hold it back until the next one shows whether
+/// its time is right).
+struct LineSample {
     line: u64,
     device_t_s: f64,
     values: ImuValues,
 }
 
+/// An imported log; see the module documentation.
 pub struct ImportSource {
     label: String,
     spec: ImportSpec,
     lines: LogLines,
     decoder: LineDecoder,
-    timeline: Timeline,
+    timeline: HoldingTimeline<LineSample>,
     rate_hz: f64,
     expected: Option<u64>,
     /// Data lines seen (samples and skips). Without a time column, data line k is at
@@ -189,9 +190,8 @@ pub struct ImportSource {
     fixes_before_start: u64,
     gps_origin: Option<Geodetic>,
     last_position: Option<Geodetic>,
-    notes_given: [u64; SkipKind::ALL.len() + 2],
+    notes: [NoteBudget; SkipKind::ALL.len() + 2],
     summary: ImportSummary,
-    held: Option<HeldSample>,
     done: bool,
 }
 
@@ -265,7 +265,11 @@ impl ImportSource {
                 level: EventLevel::Info,
                 text: format!(
                     "{label}: no {} columns in this log; imported without",
-                    scan.left_out.join(", ")
+                    scan.left_out
+                        .iter()
+                        .map(|g| g.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ),
             });
         }
@@ -289,7 +293,7 @@ impl ImportSource {
             spec,
             lines,
             decoder,
-            timeline: Timeline::new(Some(rate_hz)),
+            timeline: HoldingTimeline::new(Some(rate_hz)),
             rate_hz,
             expected,
             slots: 0,
@@ -301,8 +305,7 @@ impl ImportSource {
             fixes_before_start: 0,
             gps_origin: None,
             last_position: None,
-            notes_given: [0; SkipKind::ALL.len() + 2],
-            held: None,
+            notes: std::array::from_fn(|_| NoteBudget::default()),
             done: false,
         })
     }
@@ -356,7 +359,7 @@ impl ImportSource {
     /// The import so far (complete once `next_item` has returned `Ok(None)`).
     pub fn summary(&self) -> ImportSummary {
         let mut s = self.summary.clone();
-        s.timeline = self.timeline.stats();
+        s.timeline = self.timeline.timeline().stats();
         s.jumps = s.timeline.jumps;
         s.clock_restarts = s.timeline.clock_restarts;
         s.left_out = self.decoder.left_out().to_vec();
@@ -368,32 +371,27 @@ impl ImportSource {
         &self.spec
     }
 
+    /// A note of `kind` through its budget: the first [`NOTES_PER_KIND`] one by one, then one
+    /// saying that the rest are only counted (in the summary at the end).
     fn note(&mut self, kind: NoteKind, line: u64, text: String) {
-        let given = &mut self.notes_given[kind.index()];
-        *given += 1;
         let t_s = self.last_t_s;
         let level = EventLevel::Warn;
-        if *given <= NOTES_PER_KIND {
-            self.queue.push_back(SourceItem::Note {
-                t_s,
-                level,
-                text: format!("{}:{line}: {text}", self.label),
-            });
-        } else {
-            if *given == NOTES_PER_KIND + 1 {
-                self.queue.push_back(SourceItem::Note {
-                    t_s,
-                    level,
-                    text: format!(
-                        "{}:{line}: more of the same ({}) follow; they are not reported one by one, \
-                         see the summary at the end",
-                        self.label,
-                        kind.label()
-                    ),
-                });
+        let text = match self.notes[kind.index()].offer(t_s, text) {
+            Offer::Show { text, .. } => format!("{}:{line}: {text}", self.label),
+            Offer::Counted { first } => {
+                self.summary.notes_not_shown += 1;
+                if !first {
+                    return;
+                }
+                format!(
+                    "{}:{line}: more of the same ({}) follow; they are not reported one by one, \
+                     see the summary at the end",
+                    self.label,
+                    kind.label()
+                )
             }
-            self.summary.notes_not_shown += 1;
-        }
+        };
+        self.queue.push_back(SourceItem::Note { t_s, level, text });
     }
 
     fn skipped(&mut self, kind: SkipKind, line: u64, reason: &str) {
@@ -413,11 +411,7 @@ impl ImportSource {
         self.summary.lines = line;
         match self.decoder.decode(&text) {
             LineOutcome::Header => {}
-            LineOutcome::Skip(reason) => {
-                let kind = self
-                    .decoder
-                    .last_skip_kind()
-                    .unwrap_or(SkipKind::NotANumber);
+            LineOutcome::Skip { kind, reason } => {
                 if kind == SkipKind::Mapping {
                     bail!("{}:{line}: {reason}", self.label);
                 }
@@ -434,38 +428,31 @@ impl ImportSource {
                 let slot = self.slots;
                 self.slots += 1;
                 let device_t_s = device_t_s.unwrap_or(slot as f64 / self.rate_hz);
-                let checked = self.timeline.check(device_t_s);
-                // A sample held back by the time before this one comes first.
-                self.settle_held(checked.held);
-                let this = HeldSample {
+                let this = LineSample {
                     line,
                     device_t_s,
                     values,
                 };
-                match checked.verdict {
-                    TimeVerdict::Skip(why) => self.skipped(why.kind(), line, &why.to_string()),
-                    TimeVerdict::Hold => self.held = Some(this),
-                    TimeVerdict::Keep { t_s, event } => self.keep(this, t_s, event),
+                // A sample held back by the time before this one comes first.
+                for (sample, fate) in self.timeline.check(device_t_s, this).into_iter().flatten() {
+                    self.settle(sample, fate);
                 }
             }
         }
         Ok(())
     }
 
-    /// What the timeline decided about the sample held back: kept or skipped.
-    fn settle_held(&mut self, fate: Option<HeldFate>) {
-        let (Some(fate), Some(held)) = (fate, self.held.take()) else {
-            return;
-        };
+    /// What the timeline decided about a sample: kept or skipped.
+    fn settle(&mut self, sample: LineSample, fate: HeldFate) {
         match fate {
-            HeldFate::Keep { t_s, event } => self.keep(held, t_s, event),
-            HeldFate::Skip(why) => self.skipped(why.kind(), held.line, &why.to_string()),
+            HeldFate::Keep { t_s, event } => self.keep(sample, t_s, event),
+            HeldFate::Skip(why) => self.skipped(why.kind(), sample.line, &why.to_string()),
         }
     }
 
     /// Queue a sample at sensor time `t_s` (and the GPS it brings), with its time event.
-    fn keep(&mut self, sample: HeldSample, t_s: f64, event: Option<TimeEvent>) {
-        let HeldSample {
+    fn keep(&mut self, sample: LineSample, t_s: f64, event: Option<TimeEvent>) {
+        let LineSample {
             line,
             device_t_s,
             values,
@@ -512,7 +499,7 @@ impl ImportSource {
                 break;
             };
             // Between the previous sample and this one (fixes before the first sample at 0).
-            let fix_t_s = match self.timeline.sensor_time(fix.device_t_s) {
+            let fix_t_s = match self.timeline.timeline().sensor_time(fix.device_t_s) {
                 Some(t) if t >= 0.0 => t,
                 _ => {
                     self.fixes_before_start += 1;
@@ -548,9 +535,11 @@ impl ImportSource {
 
     fn finish(&mut self) -> Result<()> {
         self.done = true;
-        let end = self.timeline.finish();
-        self.settle_held(end.held);
-        if let Some(e) = end.event {
+        let (held, event) = self.timeline.finish();
+        if let Some((sample, fate)) = held {
+            self.settle(sample, fate);
+        }
+        if let Some(e) = event {
             let line = self.lines.line();
             self.note(NoteKind::Jump, line, e.to_string());
         }
@@ -616,7 +605,7 @@ fn scan(origin: &Origin, spec: &ImportSpec, label: &str) -> Result<Scan> {
                     header_lines += 1;
                 }
             }
-            LineOutcome::Skip(reason) => {
+            LineOutcome::Skip { kind, reason } => {
                 if let Some(e) = decoder.mapping_error() {
                     return Err(anyhow!("{e}")).with_context(|| {
                         format!(
@@ -626,7 +615,7 @@ fn scan(origin: &Origin, spec: &ImportSpec, label: &str) -> Result<Scan> {
                     });
                 }
                 data_lines += 1;
-                skipped.add(decoder.last_skip_kind().unwrap_or(SkipKind::NotANumber));
+                skipped.add(kind);
                 first_skip.get_or_insert((line, reason));
             }
             LineOutcome::Sample { device_t_s, .. } => {
@@ -823,7 +812,7 @@ pub(crate) mod tests {
         let mut src = ImportSource::open(&p, &preset("xio").unwrap()).unwrap();
         let items = drain(&mut src);
         assert!(samples(&items).iter().all(|s| s.mag_body_ut.is_none()));
-        assert_eq!(src.summary().left_out, ["mag"]);
+        assert_eq!(src.summary().left_out, [ColumnGroup::Mag]);
         let n = notes(&items);
         assert_eq!(n[0].0, EventLevel::Info);
         assert!(

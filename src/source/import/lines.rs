@@ -22,8 +22,9 @@ pub fn open_log(path: &Path) -> Result<Box<dyn Read + Send>> {
         Box::new(file)
     })
 }
-/// Longest line kept, bytes (a log line is a few hundred).
-pub const MAX_LINE_BYTES: usize = 1 << 16;
+/// Longest line kept, bytes: the file rule (see
+/// [`LOG_LINE_MAX_BYTES`](crate::source::common::LOG_LINE_MAX_BYTES) for its reason).
+pub use crate::source::common::LOG_LINE_MAX_BYTES as MAX_LINE_BYTES;
 
 /// One file's lines.
 struct FileLines {

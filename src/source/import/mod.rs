@@ -29,13 +29,13 @@ pub mod units;
 
 pub use file_source::{ImportSource, ImportSummary};
 pub use mapping::{ColumnMap, ColumnRef, MappingError};
-pub use presets::{PRESETS, detect_preset, preset};
-pub use reader::{Geodetic, ImuValues, LineDecoder, LineOutcome};
+pub use presets::{PRESETS, PresetName, detect_preset, preset};
+pub use reader::{ColumnGroup, Geodetic, ImuValues, LineDecoder, LineOutcome};
 pub use skip::SkipKind;
 pub use spec::{ImportSpec, Layout};
 pub use timeline::{
-    Checked, Finished, HeldFate, TimeEvent, TimeSkip, TimeVerdict, Timeline, TimelineStats,
-    estimate_period_s,
+    Checked, Finished, HeldFate, HoldingTimeline, Settled, TimeEvent, TimeSkip, TimeVerdict,
+    Timeline, TimelineStats, estimate_period_s,
 };
 
 #[cfg(test)]

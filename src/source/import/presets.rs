@@ -9,8 +9,47 @@ use super::spec::{ImportSpec, Layout};
 use std::io::Read;
 use std::path::Path;
 
+/// The presets by name, as `--preset` takes them (case-insensitive): typed, so that a
+/// preset never goes through a `preset=NAME,…` string on its way from the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PresetName {
+    Xio,
+    Euroc,
+    GnssInsSim,
+}
+
+impl PresetName {
+    /// The preset's entry in [`PRESETS`] (listed in the order of the names: a test checks).
+    pub fn preset(self) -> &'static Preset {
+        &PRESETS[self as usize]
+    }
+
+    pub fn as_str(self) -> &'static str {
+        self.preset().name
+    }
+
+    /// The preset's import description.
+    pub fn spec(self) -> ImportSpec {
+        let p = self.preset();
+        ImportSpec {
+            name: p.name.to_string(),
+            // The built-in strings parse (a test checks every one): not a fault of any data.
+            map: ColumnMap::parse(p.mapping)
+                .unwrap_or_else(|e| panic!("the built-in preset {}: {e}", p.name)),
+            layout: p.layout,
+        }
+    }
+}
+
+impl std::fmt::Display for PresetName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// A preset: its name, a line for `--help`, its layout and mapping.
 pub struct Preset {
+    pub id: PresetName,
     pub name: &'static str,
     pub help: &'static str,
     pub layout: Layout,
@@ -20,6 +59,7 @@ pub struct Preset {
 /// Every preset, in the order `--help` lists them.
 pub const PRESETS: &[Preset] = &[
     Preset {
+        id: PresetName::Xio,
         name: "xio",
         help: "x-io Technologies CSV (NGIMU/x-IMU3 export): 'Time (s)', 'Gyroscope X (deg/s)'…, \
                'Accelerometer X (g)'…, optional 'Magnetometer X (uT)'…; board frame x forward, \
@@ -37,6 +77,7 @@ pub const PRESETS: &[Preset] = &[
                   frame=flu",
     },
     Preset {
+        id: PresetName::Euroc,
         name: "euroc",
         help: "EuRoC/ASL imu0/data.csv: ns timestamps, rad/s, m/s^2; ADIS16448 frame x up, \
                y right, z forward (the cameras' viewing direction)",
@@ -49,6 +90,7 @@ pub const PRESETS: &[Preset] = &[
         mapping: "time=1:ns,gyro=2..4:rad/s,accel=5..7:m/s2,frame=urf",
     },
     Preset {
+        id: PresetName::GnssInsSim,
         name: "gnss-ins-sim",
         help: "gnss-ins-sim output DIRECTORY: time.csv, accel-0.csv, gyro-0.csv [, mag-0.csv, \
                gps-0.csv + gps_time.csv]; units from the headers; body frame x forward, y right, \
@@ -71,13 +113,7 @@ pub fn preset(name: &str) -> Option<ImportSpec> {
     let p = PRESETS
         .iter()
         .find(|p| p.name.eq_ignore_ascii_case(name.trim()))?;
-    // The built-in strings parse (a test checks every one), so `ok()` drops nothing.
-    let map = ColumnMap::parse(p.mapping).ok()?;
-    Some(ImportSpec {
-        name: p.name.to_string(),
-        map,
-        layout: p.layout,
-    })
+    Some(p.id.spec())
 }
 
 /// "  xio           x-io Technologies CSV …" lines for `--help`.
@@ -95,11 +131,11 @@ pub fn help_text() -> String {
 }
 
 /// The preset a path looks like, from the directory's files or the file's first lines.
-pub fn detect_preset(path: &Path) -> Option<&'static str> {
+pub fn detect_preset(path: &Path) -> Option<PresetName> {
     if path.is_dir() {
         let has = |f: &str| path.join(f).is_file();
         return (has("time.csv") && has("accel-0.csv") && has("gyro-0.csv"))
-            .then_some("gnss-ins-sim");
+            .then_some(PresetName::GnssInsSim);
     }
     let mut head = Vec::with_capacity(4096);
     super::lines::open_log(path)
@@ -109,9 +145,9 @@ pub fn detect_preset(path: &Path) -> Option<&'static str> {
         .ok()?;
     let head = String::from_utf8_lossy(&head);
     if head.contains("w_RS_S_x") && head.contains("a_RS_S_x") {
-        Some("euroc")
+        Some(PresetName::Euroc)
     } else if head.contains("Gyroscope X (deg/s)") && head.contains("Accelerometer X (g)") {
-        Some("xio")
+        Some(PresetName::Xio)
     } else {
         None
     }
@@ -127,6 +163,10 @@ mod tests {
             let spec = preset(p.name).unwrap_or_else(|| panic!("{} does not parse", p.name));
             assert_eq!(ColumnMap::parse(&spec.map.to_string()).unwrap(), spec.map);
             assert!(help_text().contains(p.name));
+            assert_eq!(p.id.spec(), spec);
+            assert_eq!(p.id.preset().name, p.name);
+            let value = clap::ValueEnum::to_possible_value(&p.id).unwrap();
+            assert_eq!(value.get_name(), p.name, "--preset takes the preset's name");
         }
         assert!(preset("XIO").is_some());
         assert!(preset("unknown").is_none());
@@ -142,7 +182,7 @@ mod tests {
              a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n",
         )
         .unwrap();
-        assert_eq!(detect_preset(&euroc), Some("euroc"));
+        assert_eq!(detect_preset(&euroc), Some(PresetName::Euroc));
         let xio = dir.path().join("x.csv");
         std::fs::write(
             &xio,
@@ -150,12 +190,12 @@ mod tests {
              Accelerometer X (g),Accelerometer Y (g),Accelerometer Z (g)\n",
         )
         .unwrap();
-        assert_eq!(detect_preset(&xio), Some("xio"));
+        assert_eq!(detect_preset(&xio), Some(PresetName::Xio));
         assert_eq!(detect_preset(dir.path()), None);
         for f in ["time.csv", "accel-0.csv", "gyro-0.csv"] {
             std::fs::write(dir.path().join(f), "").unwrap();
         }
-        assert_eq!(detect_preset(dir.path()), Some("gnss-ins-sim"));
+        assert_eq!(detect_preset(dir.path()), Some(PresetName::GnssInsSim));
         assert_eq!(detect_preset(&dir.path().join("missing.csv")), None);
     }
 }

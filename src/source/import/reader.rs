@@ -63,9 +63,10 @@ pub enum LineOutcome {
     },
     /// A header or comment line (or an empty one), ignored.
     Header,
-    /// A line that cannot be used; the reason names the field, e.g. "field 5 ('abc') is not a
-    /// number", "3 fields, the mapping needs 7", "NaN in gyro y".
-    Skip(String),
+    /// A line that cannot be used, of a `kind` (counted per kind); the `reason` names the
+    /// field, e.g. "field 5 ('abc') is not a number", "3 fields, the mapping needs 7", "NaN in
+    /// gyro y".
+    Skip { kind: SkipKind, reason: String },
 }
 
 /// The names of the columns, from the header line (or the comment line just before the data).
@@ -101,6 +102,37 @@ const ACCEL: [&str; 3] = ["accel x", "accel y", "accel z"];
 const MAG: [&str; 3] = ["mag x", "mag y", "mag z"];
 const GPS: [&str; 3] = ["gps lat", "gps lon", "gps alt"];
 
+/// A mapping's group of columns, as an optional one the log lacks is reported.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColumnGroup {
+    Time,
+    Gyro,
+    Accel,
+    Mag,
+    Temp,
+    Gps,
+}
+
+impl ColumnGroup {
+    /// The mapping's key for it ("mag").
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ColumnGroup::Time => "time",
+            ColumnGroup::Gyro => "gyro",
+            ColumnGroup::Accel => "accel",
+            ColumnGroup::Mag => "mag",
+            ColumnGroup::Temp => "temp",
+            ColumnGroup::Gps => "gps",
+        }
+    }
+}
+
+impl std::fmt::Display for ColumnGroup {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// Field text longer than this is cut in messages.
 const QUOTE_CHARS: usize = 24;
 
@@ -125,9 +157,8 @@ pub struct LineDecoder {
     /// means a decimal first time, and later whole numbers are read as they stand).
     time_origin_decided: bool,
     /// Optional column groups the log does not have.
-    left_out: Vec<&'static str>,
+    left_out: Vec<ColumnGroup>,
     spans: Vec<Range<usize>>,
-    last_skip: Option<SkipKind>,
 }
 
 impl LineDecoder {
@@ -150,7 +181,6 @@ impl LineDecoder {
             time_origin_decided: false,
             left_out: Vec::new(),
             spans: Vec::with_capacity(16),
-            last_skip: None,
         }
     }
 
@@ -176,13 +206,8 @@ impl LineDecoder {
         self.fatal.as_ref()
     }
 
-    /// The kind of the last `Skip`, for counting.
-    pub fn last_skip_kind(&self) -> Option<SkipKind> {
-        self.last_skip
-    }
-
-    /// The optional column groups ("mag", "temp", "gps") this log turned out not to have.
-    pub fn left_out(&self) -> &[&'static str] {
+    /// The optional column groups (mag, temp, gps) this log turned out not to have.
+    pub fn left_out(&self) -> &[ColumnGroup] {
         &self.left_out
     }
 
@@ -219,7 +244,6 @@ impl LineDecoder {
 
     /// Decode one line (with or without its line ending).
     pub fn decode(&mut self, line: &str) -> LineOutcome {
-        self.last_skip = None;
         self.lines += 1;
         let line = line.strip_prefix('\u{feff}').unwrap_or(line);
         let line = line.trim_end_matches(['\n', '\r']);
@@ -271,8 +295,7 @@ impl LineDecoder {
     }
 
     fn skip(&mut self, kind: SkipKind, reason: String) -> LineOutcome {
-        self.last_skip = Some(kind);
-        LineOutcome::Skip(reason)
+        LineOutcome::Skip { kind, reason }
     }
 
     fn set_delimiter(&mut self, d: Delimiter) {
@@ -345,7 +368,8 @@ impl LineDecoder {
 
         let mut time = None;
         if let Some(g) = &map.time
-            && let Some(ix) = self.locate_group(&g.columns, &["time"], g.optional, "time")?
+            && let Some(ix) =
+                self.locate_group(&g.columns, &["time"], g.optional, ColumnGroup::Time)?
         {
             let unit: TimeUnit = self.unit_of(g, &ix, "time", None)?;
             need(&ix, g.optional);
@@ -356,14 +380,23 @@ impl LineDecoder {
                 "the log has no time column and the mapping gives no rate (rate=HZ)".into(),
             ));
         }
-        let Some(gyro) = self.locate_group(&map.gyro.columns, &GYRO, map.gyro.optional, "gyro")?
+        let Some(gyro) = self.locate_group(
+            &map.gyro.columns,
+            &GYRO,
+            map.gyro.optional,
+            ColumnGroup::Gyro,
+        )?
         else {
             return Err(MappingError("the log has no gyro columns".into()));
         };
         let gyro_unit = self.unit_of(&map.gyro, &gyro, "gyro", None)?;
         need(&gyro, map.gyro.optional);
-        let Some(accel) =
-            self.locate_group(&map.accel.columns, &ACCEL, map.accel.optional, "accel")?
+        let Some(accel) = self.locate_group(
+            &map.accel.columns,
+            &ACCEL,
+            map.accel.optional,
+            ColumnGroup::Accel,
+        )?
         else {
             return Err(MappingError("the log has no accel columns".into()));
         };
@@ -372,7 +405,7 @@ impl LineDecoder {
 
         let mut mag = None;
         if let Some(g) = &map.mag
-            && let Some(ix) = self.locate_group(&g.columns, &MAG, g.optional, "mag")?
+            && let Some(ix) = self.locate_group(&g.columns, &MAG, g.optional, ColumnGroup::Mag)?
         {
             let unit: MagUnit = self.unit_of(g, &ix, "mag", None)?;
             need(&ix, g.optional);
@@ -380,7 +413,8 @@ impl LineDecoder {
         }
         let mut temp = None;
         if let Some(g) = &map.temp
-            && let Some(ix) = self.locate_group(&g.columns, &["temp"], g.optional, "temp")?
+            && let Some(ix) =
+                self.locate_group(&g.columns, &["temp"], g.optional, ColumnGroup::Temp)?
         {
             let unit = self.unit_of(g, &ix, "temp", Some(TempUnit::Celsius))?;
             need(&ix, g.optional);
@@ -388,7 +422,7 @@ impl LineDecoder {
         }
         let mut gps = None;
         if let Some(g) = &map.gps
-            && let Some(ix) = self.locate_group(&g.columns, &GPS, g.optional, "gps")?
+            && let Some(ix) = self.locate_group(&g.columns, &GPS, g.optional, ColumnGroup::Gps)?
         {
             let lat_lon = fields::<2>(ix.get(..2).unwrap_or(&ix), "gps")?;
             if ix.len() > 3 {
@@ -418,7 +452,7 @@ impl LineDecoder {
         cols: &[ColumnRef],
         roles: &[&str],
         optional: bool,
-        group: &'static str,
+        group: ColumnGroup,
     ) -> Result<Option<Vec<usize>>, MappingError> {
         let width = self.spans.len();
         let mut out = Vec::with_capacity(cols.len());
@@ -706,12 +740,7 @@ pub fn parse_number(f: &str, decimal_comma: bool) -> Option<f64> {
 }
 
 fn quote(f: &str) -> String {
-    if f.chars().count() <= QUOTE_CHARS {
-        f.to_string()
-    } else {
-        let cut: String = f.chars().take(QUOTE_CHARS).collect();
-        format!("{cut}…")
-    }
+    crate::source::common::shorten(f, QUOTE_CHARS)
 }
 
 /// A required finite number.
@@ -776,8 +805,12 @@ mod tests {
     }
 
     fn skip(outcome: LineOutcome) -> String {
+        skip_of_kind(outcome).1
+    }
+
+    fn skip_of_kind(outcome: LineOutcome) -> (SkipKind, String) {
         match outcome {
-            LineOutcome::Skip(reason) => reason,
+            LineOutcome::Skip { kind, reason } => (kind, reason),
             other => panic!("not a skip: {other:?}"),
         }
     }
@@ -815,28 +848,37 @@ mod tests {
         assert_eq!(v.accel_body_m_s2, Vector3::new(1.0, 2.0, 3.0));
         assert_eq!(v.gyro_body_rad_s, Vector3::new(4.0, 5.0, 6.0));
         assert_eq!(v.temp_c, None);
-        assert_eq!(d.left_out(), ["temp"]);
+        assert_eq!(d.left_out(), [ColumnGroup::Temp]);
     }
 
     #[test]
     fn bad_lines_name_the_field() {
         let mut d = decoder(MAP7);
-        assert_eq!(skip(d.decode("1,2,3")), "3 fields, the mapping needs 7");
-        assert_eq!(d.last_skip_kind(), Some(SkipKind::TooFewFields));
         assert_eq!(
-            skip(d.decode("1,2,3,4,abc,6,7")),
-            "field 5 ('abc') is not a number (accel x)"
+            skip_of_kind(d.decode("1,2,3")),
+            (
+                SkipKind::TooFewFields,
+                "3 fields, the mapping needs 7".to_string()
+            )
         );
-        assert_eq!(d.last_skip_kind(), Some(SkipKind::NotANumber));
-        assert_eq!(skip(d.decode("1,2,NaN,4,5,6,7")), "NaN in gyro y (field 3)");
-        assert_eq!(d.last_skip_kind(), Some(SkipKind::NotFinite));
+        assert_eq!(
+            skip_of_kind(d.decode("1,2,3,4,abc,6,7")),
+            (
+                SkipKind::NotANumber,
+                "field 5 ('abc') is not a number (accel x)".to_string()
+            )
+        );
+        assert_eq!(
+            skip_of_kind(d.decode("1,2,NaN,4,5,6,7")),
+            (SkipKind::NotFinite, "NaN in gyro y (field 3)".to_string())
+        );
         // 1e12 g; 50 000 °/s (MAP7 reads g and °/s).
-        let beyond = skip(d.decode("1,2,3,4,5,6,1e12"));
+        let (kind, beyond) = skip_of_kind(d.decode("1,2,3,4,5,6,1e12"));
         assert!(
             beyond.starts_with("acceleration 9.807e12 m/s² is beyond any IMU's range"),
             "{beyond}"
         );
-        assert_eq!(d.last_skip_kind(), Some(SkipKind::BeyondRange));
+        assert_eq!(kind, SkipKind::BeyondRange);
         let beyond = skip(d.decode("1,2,3,50000,5,6,7"));
         assert!(
             beyond.starts_with("rotation rate 8.727e2 rad/s is beyond"),
@@ -851,13 +893,17 @@ mod tests {
             skip(d.decode("1,2,3,4,5,6,-inf")),
             "infinite value in accel z (field 7)"
         );
-        assert_eq!(skip(d.decode("1,2,,4,5,6,7")), "field 3 (gyro y) is empty");
-        assert_eq!(d.last_skip_kind(), Some(SkipKind::EmptyField));
+        assert_eq!(
+            skip_of_kind(d.decode("1,2,,4,5,6,7")),
+            (
+                SkipKind::EmptyField,
+                "field 3 (gyro y) is empty".to_string()
+            )
+        );
         assert_eq!(skip(d.decode("nan,2,3,4,5,6,7")), "NaN in time (field 1)");
         let long = format!("1,2,3,4,{},6,7", "x".repeat(100));
         assert!(skip(d.decode(&long)).contains("xxxxxxxx…"));
         sample(d.decode("1,2,3,4,5,6,7"));
-        assert_eq!(d.last_skip_kind(), None);
     }
 
     #[test]
@@ -939,13 +985,13 @@ mod tests {
 
         let mut d = decoder("time=1,gyro=2..4,accel=5..7");
         d.decode("t,gx,gy,gz,ax,ay,az");
-        let e = skip(d.decode("0,1,2,3,4,5,6"));
+        let (kind, e) = skip_of_kind(d.decode("0,1,2,3,4,5,6"));
         assert!(
             e.contains("time: no unit given") && e.contains("s, ms, us or ns"),
             "{e}"
         );
         assert!(d.mapping_error().is_some());
-        assert_eq!(d.last_skip_kind(), Some(SkipKind::Mapping));
+        assert_eq!(kind, SkipKind::Mapping);
 
         let mut d = decoder("time=1:s,gyro=2..4,accel=5..7:g");
         d.decode("t,gx (deg/s),gy (rad/s),gz (deg/s),ax,ay,az");
@@ -1030,7 +1076,7 @@ mod tests {
         let (_, v) = sample(d.decode("0,0,0,0,0,0,1"));
         assert_eq!(v.mag_body_ut, None);
         assert!(!d.has_mag());
-        assert_eq!(d.left_out(), ["mag"]);
+        assert_eq!(d.left_out(), [ColumnGroup::Mag]);
         let mut d = decoder(&format!("{MAP7},mag?=8..10:uT"));
         let (_, v) = sample(d.decode("0,0,0,0,0,0,1,4,5,6"));
         assert_eq!(v.mag_body_ut, Some(Vector3::new(4.0, 5.0, 6.0)));

@@ -54,7 +54,7 @@ impl SkipKind {
         }
     }
 
-    fn index(self) -> usize {
+    pub fn index(self) -> usize {
         self as usize
     }
 }

@@ -24,6 +24,7 @@
 //! gaps — come from [`Timeline::stats`].
 
 use super::skip::SkipKind;
+use crate::source::common::RunningStats;
 use std::fmt;
 
 /// A gap longer than this many nominal periods is reported as a jump.
@@ -200,7 +201,8 @@ pub enum TimeVerdict {
     Hold,
 }
 
-/// What became of a held sample, decided by the sample after it.
+/// What became of a sample whose time is settled: of a held one, decided by the sample after
+/// it (and, from [`HoldingTimeline::check`], of any sample).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum HeldFate {
     /// The interval was real: use the held sample at `t_s` (before the current one), with
@@ -309,22 +311,17 @@ struct Behind {
     count: u64,
 }
 
-/// Interval statistics (Welford's running mean and variance).
+/// Interval statistics: running mean and variance, the largest error and interval.
 #[derive(Debug, Clone, Copy, Default)]
 struct Intervals {
-    n: u64,
-    mean: f64,
-    m2: f64,
+    stats: RunningStats,
     max_error: f64,
     largest: f64,
 }
 
 impl Intervals {
     fn add(&mut self, dt: f64, nominal: f64) {
-        self.n += 1;
-        let d = dt - self.mean;
-        self.mean += d / self.n as f64;
-        self.m2 += d * (dt - self.mean);
+        self.stats.push(dt);
         self.max_error = self.max_error.max((dt - nominal).abs());
     }
 }
@@ -704,19 +701,78 @@ impl Timeline {
             s.mean_rate_hz = Some((s.samples - 1) as f64 / this.last_t_s);
         }
         let iv = &this.intervals;
-        if iv.n > 0 {
-            s.interval_mean_s = Some(iv.mean);
-            s.interval_std_s = Some(if iv.n > 1 {
-                (iv.m2 / (iv.n - 1) as f64).sqrt()
-            } else {
-                0.0
-            });
+        if let Some(mean) = iv.stats.mean() {
+            s.interval_mean_s = Some(mean);
+            s.interval_std_s = Some(iv.stats.std_dev().unwrap_or(0.0));
             s.max_interval_error_s = Some(iv.max_error);
         }
         if s.samples > 1 {
             s.largest_interval_s = Some(iv.largest);
         }
         s
+    }
+}
+
+/// A payload with the fate of its time: kept at a sensor time, or skipped.
+pub type Settled<T> = (T, HeldFate);
+
+/// A [`Timeline`] that holds the payload of the sample it holds back, so that no source keeps
+/// a held sample of its own: each check hands back, in data order (the held one first), the
+/// payloads whose time is now settled.
+#[derive(Debug, Clone)]
+pub struct HoldingTimeline<T> {
+    timeline: Timeline,
+    held: Option<T>,
+}
+
+impl<T> HoldingTimeline<T> {
+    /// As [`Timeline::new`].
+    pub fn new(nominal_rate_hz: Option<f64>) -> Self {
+        HoldingTimeline {
+            timeline: Timeline::new(nominal_rate_hz),
+            held: None,
+        }
+    }
+
+    /// The checks and their statistics.
+    pub fn timeline(&self) -> &Timeline {
+        &self.timeline
+    }
+
+    /// As [`Timeline::slot_skipped`].
+    pub fn slot_skipped(&mut self) {
+        self.timeline.slot_skipped();
+    }
+
+    /// As [`Timeline::adopt_rate_hz`].
+    pub fn adopt_rate_hz(&mut self, rate_hz: f64) -> Option<TimeEvent> {
+        self.timeline.adopt_rate_hz(rate_hz)
+    }
+
+    /// Check one sample's device time (s, any origin), `payload` the sample: the payloads
+    /// settled by it — the one held before, then this one unless it is held in turn.
+    pub fn check(&mut self, device_t_s: f64, payload: T) -> [Option<Settled<T>>; 2] {
+        let checked = self.timeline.check(device_t_s);
+        let held = checked
+            .held
+            .and_then(|fate| Some((self.held.take()?, fate)));
+        let this = match checked.verdict {
+            TimeVerdict::Keep { t_s, event } => Some((payload, HeldFate::Keep { t_s, event })),
+            TimeVerdict::Skip(why) => Some((payload, HeldFate::Skip(why))),
+            TimeVerdict::Hold => {
+                self.held = Some(payload);
+                None
+            }
+        };
+        [held, this]
+    }
+
+    /// The end of the data ([`Timeline::finish`]): the payload still held, settled, and the
+    /// warm-up's event.
+    pub fn finish(&mut self) -> (Option<Settled<T>>, Option<TimeEvent>) {
+        let end = self.timeline.finish();
+        let held = end.held.and_then(|fate| Some((self.held.take()?, fate)));
+        (held, end.event)
     }
 }
 

@@ -9,6 +9,7 @@
 //! - [`OffsetTracker`]: arrival minus device time, and its drift (the two oscillators' rate
 //!   difference, a least-squares slope).
 
+use crate::source::common::RunningStats;
 use std::time::Instant;
 
 /// Monotonic seconds since an origin, shared by the reader threads.
@@ -34,10 +35,7 @@ impl ArrivalClock {
 pub struct IntervalStats {
     first_s: Option<f64>,
     last_s: Option<f64>,
-    n: u64,
-    mean_s: f64,
-    /// Sum of squared deviations (Welford).
-    m2_s2: f64,
+    intervals_s: RunningStats,
     min_s: f64,
     max_s: f64,
 }
@@ -46,11 +44,8 @@ impl IntervalStats {
     pub fn push(&mut self, t_s: f64) {
         if let Some(last_s) = self.last_s {
             let dt = t_s - last_s;
-            self.n += 1;
-            let delta = dt - self.mean_s;
-            self.mean_s += delta / self.n as f64;
-            self.m2_s2 += delta * (dt - self.mean_s);
-            if self.n == 1 {
+            self.intervals_s.push(dt);
+            if self.intervals_s.count() == 1 {
                 (self.min_s, self.max_s) = (dt, dt);
             } else {
                 self.min_s = self.min_s.min(dt);
@@ -63,13 +58,13 @@ impl IntervalStats {
     }
 
     pub fn intervals(&self) -> u64 {
-        self.n
+        self.intervals_s.count()
     }
 
     /// Samples per second over the whole span.
     pub fn rate_hz(&self) -> Option<f64> {
         let span_s = self.span_s()?;
-        (span_s > 0.0).then(|| self.n as f64 / span_s)
+        (span_s > 0.0).then(|| self.intervals() as f64 / span_s)
     }
 
     pub fn span_s(&self) -> Option<f64> {
@@ -77,16 +72,16 @@ impl IntervalStats {
     }
 
     pub fn mean_s(&self) -> Option<f64> {
-        (self.n > 0).then_some(self.mean_s)
+        self.intervals_s.mean()
     }
 
     pub fn std_dev_s(&self) -> Option<f64> {
-        (self.n > 1).then(|| (self.m2_s2 / (self.n - 1) as f64).sqrt())
+        self.intervals_s.std_dev()
     }
 
     /// The largest deviation of an interval from `period_s`.
     pub fn max_deviation_s(&self, period_s: f64) -> Option<f64> {
-        (self.n > 0).then(|| {
+        (self.intervals() > 0).then(|| {
             (self.max_s - period_s)
                 .abs()
                 .max((self.min_s - period_s).abs())

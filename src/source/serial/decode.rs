@@ -24,6 +24,7 @@ pub use test_decoder::TestCsvDecoder;
 #[cfg(test)]
 mod test_decoder {
     use super::*;
+    use crate::source::import::SkipKind;
     use nalgebra::Vector3;
 
     /// `t_ms,gx,gy,gz,ax,ay,az` (rad/s, m/s²), or the same without `t_ms`; optionally
@@ -41,7 +42,12 @@ mod test_decoder {
             for (i, field) in line.split(',').enumerate() {
                 match field.trim().parse::<f64>() {
                     Ok(v) if v.is_finite() => values.push(v),
-                    _ => return LineOutcome::Skip(format!("column {}: '{field}'", i + 1)),
+                    _ => {
+                        return LineOutcome::Skip {
+                            kind: SkipKind::NotANumber,
+                            reason: format!("column {}: '{field}'", i + 1),
+                        };
+                    }
                 }
             }
             let (device_t_s, rest) = match (self.has_time, values.split_first()) {
@@ -49,7 +55,10 @@ mod test_decoder {
                 _ => (None, values.as_slice()),
             };
             if rest.len() != 6 && rest.len() != 9 {
-                return LineOutcome::Skip(format!("{} columns", values.len()));
+                return LineOutcome::Skip {
+                    kind: SkipKind::TooFewFields,
+                    reason: format!("{} columns", values.len()),
+                };
             }
             LineOutcome::Sample {
                 device_t_s,

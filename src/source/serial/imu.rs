@@ -13,7 +13,7 @@
 //!   arrival through the clocks' offset could not promise under USB latency jitter); with
 //!   arrival time, its own arrival.
 //! - Nothing is dropped silently: skipped lines, discarded bytes, rejected NMEA, time steps
-//!   back are counted and noted (the first [`NOTES_PER_KIND`] of each kind one by one, then a
+//!   back are counted and noted (the first [`NOTES_PER_KIND`](crate::source::common::NOTES_PER_KIND) of each kind one by one, then a
 //!   summary every [`SUMMARY_EVERY_S`] of sensor time and at the end).
 //! - Samples come out in strictly increasing sensor time, notes with the latest sample's time.
 //!   A GPS fix keeps the time of its epoch's first sentence, the closest to the measurement,
@@ -30,13 +30,10 @@ use super::lines::Discard;
 use super::reader::{PortRole, ReaderEvent};
 use crate::output::EventLevel;
 use crate::sample::{GpsFix, Reading, SourceItem};
-use crate::source::import::{
-    HeldFate, TimeEvent, TimeSkip, TimeVerdict, Timeline, estimate_period_s,
-};
+use crate::source::common::{NoteBudget, Offer, shorten};
+use crate::source::import::{HeldFate, HoldingTimeline, TimeEvent, TimeSkip, estimate_period_s};
 use std::collections::VecDeque;
 
-/// Notes of one kind given one by one before they are only summarised.
-pub const NOTES_PER_KIND: u32 = 20;
 /// Sensor time between two summaries of suppressed notes, s.
 pub const SUMMARY_EVERY_S: f64 = 10.0;
 /// Inter-arrival deviations beyond this fraction of the period mean bursty delivery.
@@ -108,64 +105,41 @@ pub struct SerialStats {
     pub timing: TimingStats,
 }
 
-/// Notes of one kind: the first few one by one, then counted and summarised.
+/// Notes of one kind (the shared [`NoteBudget`]), worded for a live source: the last one given
+/// one by one says that the rest are summarised every [`SUMMARY_EVERY_S`].
 #[derive(Debug, Clone)]
-struct NoteBudget {
+struct Notes {
     what: &'static str,
-    shown: u32,
-    suppressed: u64,
-    suppressed_total: u64,
-    last_summary_t_s: f64,
-    last_text: String,
+    budget: NoteBudget,
 }
 
-impl NoteBudget {
+impl Notes {
     fn new(what: &'static str) -> Self {
         Self {
             what,
-            shown: 0,
-            suppressed: 0,
-            suppressed_total: 0,
-            last_summary_t_s: 0.0,
-            last_text: String::new(),
+            budget: NoteBudget::default(),
         }
     }
 
     /// The note to give for `text` now, if any.
     fn offer(&mut self, t_s: f64, text: String) -> Option<String> {
-        if self.shown < NOTES_PER_KIND {
-            self.shown += 1;
-            self.last_summary_t_s = t_s;
-            if self.shown == NOTES_PER_KIND {
-                return Some(format!(
-                    "{text} (further {} are counted and summarised every {SUMMARY_EVERY_S:.0} s)",
-                    self.what
-                ));
-            }
-            return Some(text);
+        match self.budget.offer(t_s, text) {
+            Offer::Show { text, last: false } => Some(text),
+            Offer::Show { text, last: true } => Some(format!(
+                "{text} (further {} are counted and summarised every {SUMMARY_EVERY_S:.0} s)",
+                self.what
+            )),
+            Offer::Counted { .. } => None,
         }
-        self.suppressed += 1;
-        self.suppressed_total += 1;
-        self.last_text = text;
-        None
     }
 
     /// A summary if one is due at `t_s` (or `force`d, at the end).
     fn summary(&mut self, t_s: f64, force: bool) -> Option<String> {
-        if self.suppressed == 0 || (!force && t_s - self.last_summary_t_s < SUMMARY_EVERY_S) {
-            return None;
-        }
-        let text = format!(
+        let s = self.budget.summary(t_s, SUMMARY_EVERY_S, force)?;
+        Some(format!(
             "{} more {} in the last {:.1} s ({} not shown in all); the last: {}",
-            self.suppressed,
-            self.what,
-            t_s - self.last_summary_t_s,
-            self.suppressed_total,
-            self.last_text
-        );
-        self.suppressed = 0;
-        self.last_summary_t_s = t_s;
-        Some(text)
+            s.count, self.what, s.over_s, s.total, s.last_text
+        ))
     }
 }
 
@@ -181,8 +155,9 @@ pub struct ProcessorSettings {
     pub max_skipped_at_start: u32,
 }
 
-/// A line the device clock holds back until the next one shows whether its time is right.
-struct HeldLine {
+/// A sample with a device time, through the timeline (which may hold it back until the next
+/// one shows whether its time is right).
+struct LineSample {
     line: u64,
     values: ImuValues,
     arrival_s: f64,
@@ -193,8 +168,7 @@ pub struct LineProcessor {
     settings: ProcessorSettings,
     decoder: Box<dyn DecodeLine>,
     /// The device clock's checks, made at the first sample with a device time.
-    device_time: Option<Timeline>,
-    held: Option<HeldLine>,
+    device_time: Option<HoldingTimeline<LineSample>>,
     /// The device times of the first lines as sent (kept or not), for measuring the rate.
     first_device_times_s: Vec<f64>,
     time_source: Option<TimeSource>,
@@ -210,9 +184,9 @@ pub struct LineProcessor {
     columns: ColumnFixes,
     stats: SerialStats,
     consecutive_unusable: u32,
-    skip_notes: NoteBudget,
-    time_notes: NoteBudget,
-    gps_notes: NoteBudget,
+    skip_notes: Notes,
+    time_notes: Notes,
+    gps_notes: Notes,
     noted_no_gga: bool,
     noted_gps_port_text: bool,
     finished: bool,
@@ -223,7 +197,6 @@ impl LineProcessor {
         Self {
             decoder,
             device_time: None,
-            held: None,
             first_device_times_s: Vec::new(),
             time_source: None,
             nominal_rate_hz: None,
@@ -238,9 +211,9 @@ impl LineProcessor {
             columns: ColumnFixes::default(),
             stats: SerialStats::default(),
             consecutive_unusable: 0,
-            skip_notes: NoteBudget::new("skipped lines"),
-            time_notes: NoteBudget::new("time steps"),
-            gps_notes: NoteBudget::new("GPS problems"),
+            skip_notes: Notes::new("skipped lines"),
+            time_notes: Notes::new("time steps"),
+            gps_notes: Notes::new("GPS problems"),
             noted_no_gga: false,
             noted_gps_port_text: false,
             finished: false,
@@ -280,7 +253,7 @@ impl LineProcessor {
         let mut stats = self.stats;
         stats.gps = self.nmea.counts();
         if let Some(d) = &self.device_time {
-            let t = d.stats();
+            let t = d.timeline().stats();
             stats.time_backwards = t.skipped_backwards;
             stats.time_repeated = t.skipped_repeated;
             stats.time_resets = t.clock_restarts;
@@ -370,7 +343,7 @@ impl LineProcessor {
                         let text = format!(
                             "GPS port {}: ignoring lines that are not NMEA (e.g. '{}')",
                             self.gps_port_name(),
-                            ellipsis(&text)
+                            shorten(&text, QUOTE_CHARS)
                         );
                         self.note(EventLevel::Warn, text, out);
                     }
@@ -451,9 +424,8 @@ impl LineProcessor {
             return;
         }
         // A sample still held: nothing came after it to confirm its time.
-        if let Some(timeline) = self.device_time.as_mut() {
-            let fate = timeline.finish().held;
-            self.settle_held(fate, out);
+        if let Some((held, fate)) = self.device_time.as_mut().and_then(|t| t.finish().0) {
+            self.settle(held, fate, out);
         }
         if let Some(fix) = self.nmea.flush() {
             self.emit_fix(fix, out);
@@ -502,7 +474,10 @@ impl LineProcessor {
                 }
             }
             Err(e) => self.gps_problem(
-                format!("NMEA sentence rejected: {e}: {}", ellipsis(text)),
+                format!(
+                    "NMEA sentence rejected: {e}: {}",
+                    shorten(text, QUOTE_CHARS)
+                ),
                 out,
             ),
         }
@@ -544,7 +519,7 @@ impl LineProcessor {
                 self.stats.headers += 1;
                 Ok(())
             }
-            LineOutcome::Skip(reason) => self.unusable(reason, out),
+            LineOutcome::Skip { reason, .. } => self.unusable(reason, out),
             LineOutcome::Sample { device_t_s, values } => {
                 self.sample(device_t_s, values, arrival_s, out)
             }
@@ -617,32 +592,20 @@ impl LineProcessor {
                     self.first_device_times_s.push(device_t_s);
                 }
                 let rate_hz = self.nominal_rate_hz;
-                let checked = self
+                let this = LineSample {
+                    line,
+                    values,
+                    arrival_s,
+                };
+                let settled = self
                     .device_time
-                    .get_or_insert_with(|| Timeline::new(rate_hz))
-                    .check(device_t_s);
+                    .get_or_insert_with(|| HoldingTimeline::new(rate_hz))
+                    .check(device_t_s, this);
                 // A sample held back by the time before this one comes first.
-                self.settle_held(checked.held, out);
-                match checked.verdict {
-                    TimeVerdict::Keep { t_s, event } => {
-                        if let Some(e) = event {
-                            self.device_event(line, e, out);
-                        }
-                        t_s
-                    }
-                    TimeVerdict::Skip(skip) => {
-                        self.device_skip(line, skip, out);
-                        return Ok(());
-                    }
-                    TimeVerdict::Hold => {
-                        self.held = Some(HeldLine {
-                            line,
-                            values,
-                            arrival_s,
-                        });
-                        return Ok(());
-                    }
+                for (sample, fate) in settled.into_iter().flatten() {
+                    self.settle(sample, fate, out);
                 }
+                return Ok(());
             }
             (TimeSource::Arrival, _) => {
                 let first_s = *self.first_sample_arrival_s.get_or_insert(arrival_s);
@@ -658,20 +621,19 @@ impl LineProcessor {
         Ok(())
     }
 
-    /// What the device clock's timeline decided about the line held back: kept or skipped.
-    fn settle_held(&mut self, fate: Option<HeldFate>, out: &mut VecDeque<SourceItem>) {
-        let (Some(fate), Some(held)) = (fate, self.held.take()) else {
-            return;
-        };
+    /// What the device clock's timeline decided about a sample: kept or skipped.
+    fn settle(&mut self, sample: LineSample, fate: HeldFate, out: &mut VecDeque<SourceItem>) {
         match fate {
             HeldFate::Keep { t_s, event } => {
                 if let Some(event) = event {
-                    self.device_event(held.line, event, out);
+                    self.device_event(sample.line, event, out);
                 }
-                // Only device times are held.
-                self.accept(held.values, held.arrival_s, t_s, TimeSource::Device, out);
+                let LineSample {
+                    values, arrival_s, ..
+                } = sample;
+                self.accept(values, arrival_s, t_s, TimeSource::Device, out);
             }
-            HeldFate::Skip(skip) => self.device_skip(held.line, skip, out),
+            HeldFate::Skip(skip) => self.device_skip(sample.line, skip, out),
         }
     }
 
@@ -809,15 +771,8 @@ fn note(t_s: f64, level: EventLevel, text: String) -> SourceItem {
     SourceItem::Note { t_s, level, text }
 }
 
-/// A line shortened for a message.
-fn ellipsis(text: &str) -> String {
-    const MAX_CHARS: usize = 60;
-    if text.chars().count() <= MAX_CHARS {
-        text.to_string()
-    } else {
-        format!("{}…", text.chars().take(MAX_CHARS).collect::<String>())
-    }
-}
+/// Characters of a rejected line quoted in its note.
+const QUOTE_CHARS: usize = 60;
 
 #[cfg(test)]
 mod tests;

@@ -17,8 +17,9 @@
 
 use std::io::{self, ErrorKind, Read};
 
-/// The longest line kept, bytes (without its end). An IMU line is well under 200.
-pub const MAX_LINE_BYTES: usize = 1024;
+/// The longest line kept, bytes (without its end): the port rule (see
+/// [`PORT_LINE_MAX_BYTES`](crate::source::common::PORT_LINE_MAX_BYTES) for its reason).
+pub use crate::source::common::PORT_LINE_MAX_BYTES as MAX_LINE_BYTES;
 /// Bytes asked for per read.
 const READ_CHUNK_BYTES: usize = 4096;
 
