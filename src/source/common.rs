@@ -142,6 +142,61 @@ impl NoteBudget {
     }
 }
 
+/// What the sources' tests read out of a run's items (shared by the import's and the serial
+/// source's tests).
+#[cfg(test)]
+pub(crate) mod testing {
+    use crate::output::EventLevel;
+    use crate::sample::{GpsFix, Reading, SiSample, SourceItem};
+
+    pub(crate) fn samples(items: &[SourceItem]) -> Vec<SiSample> {
+        items
+            .iter()
+            .filter_map(|i| match i {
+                SourceItem::Sample {
+                    reading: Reading::Si(s),
+                    ..
+                } => Some(*s),
+                _ => None,
+            })
+            .collect()
+    }
+
+    pub(crate) fn fixes(items: &[SourceItem]) -> Vec<GpsFix> {
+        items
+            .iter()
+            .filter_map(|i| match i {
+                SourceItem::Gps(f) => Some((**f).clone()),
+                _ => None,
+            })
+            .collect()
+    }
+
+    pub(crate) fn notes(items: &[SourceItem]) -> Vec<(EventLevel, String)> {
+        items
+            .iter()
+            .filter_map(|i| match i {
+                SourceItem::Note { level, text, .. } => Some((*level, text.clone())),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// An item's sensor time.
+    pub(crate) fn item_t_s(item: &SourceItem) -> f64 {
+        match item {
+            SourceItem::Sample { reading, .. } => reading.t_s(),
+            SourceItem::Command { t_s, .. } | SourceItem::Note { t_s, .. } => *t_s,
+            SourceItem::Gps(f) => f.t_s,
+        }
+    }
+
+    /// The notes' texts alone.
+    pub(crate) fn note_texts(items: &[SourceItem]) -> Vec<String> {
+        notes(items).into_iter().map(|(_, text)| text).collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -695,7 +695,7 @@ impl Source for ImportSource {
 pub(crate) mod tests {
     use super::*;
     use crate::geodesy::normal_radius_m;
-    use crate::sample::SiSample;
+    pub(crate) use crate::source::common::testing::{notes, samples};
     use crate::source::import::presets::preset;
     use crate::source::import::units::STANDARD_GRAVITY_M_S2;
     use nalgebra::Vector3;
@@ -707,29 +707,6 @@ pub(crate) mod tests {
             items.push(item);
         }
         items
-    }
-
-    pub(crate) fn samples(items: &[SourceItem]) -> Vec<SiSample> {
-        items
-            .iter()
-            .filter_map(|i| match i {
-                SourceItem::Sample {
-                    reading: Reading::Si(s),
-                    truth: None,
-                } => Some(*s),
-                _ => None,
-            })
-            .collect()
-    }
-
-    pub(crate) fn notes(items: &[SourceItem]) -> Vec<(EventLevel, String)> {
-        items
-            .iter()
-            .filter_map(|i| match i {
-                SourceItem::Note { level, text, .. } => Some((*level, text.clone())),
-                _ => None,
-            })
-            .collect()
     }
 
     fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {

@@ -5,7 +5,7 @@
 use super::decode::TestCsvDecoder;
 use super::*;
 use crate::nmea::{self as nmea_writer, FixFields};
-use crate::sample::{GpsFix, Reading, SiSample};
+use crate::source::common::testing::{fixes, item_t_s, note_texts as notes, samples};
 use serialport::{SerialPort, TTYPort};
 use std::io::Write;
 use std::thread;
@@ -68,63 +68,15 @@ fn drain(source: &mut SerialImuSource) -> (Vec<SourceItem>, anyhow::Error) {
     }
 }
 
-fn samples(items: &[SourceItem]) -> Vec<SiSample> {
-    items
-        .iter()
-        .filter_map(|i| match i {
-            SourceItem::Sample {
-                reading: Reading::Si(s),
-                ..
-            } => Some(*s),
-            _ => None,
-        })
-        .collect()
-}
-
-fn fixes(items: &[SourceItem]) -> Vec<GpsFix> {
-    items
-        .iter()
-        .filter_map(|i| match i {
-            SourceItem::Gps(f) => Some((**f).clone()),
-            _ => None,
-        })
-        .collect()
-}
-
-fn notes(items: &[SourceItem]) -> Vec<String> {
-    items
-        .iter()
-        .filter_map(|i| match i {
-            SourceItem::Note { text, .. } => Some(text.clone()),
-            _ => None,
-        })
-        .collect()
-}
-
 /// Samples and notes in sensor-time order (a fix may be a little older than the samples
 /// before it, see `imu`).
 fn in_order_but_gps(items: &[SourceItem]) -> bool {
     let times: Vec<f64> = items
         .iter()
         .filter(|i| !matches!(i, SourceItem::Gps(_)))
-        .map(t_s)
+        .map(item_t_s)
         .collect();
     times.windows(2).all(|w| w[0] <= w[1])
-}
-
-fn t_s(item: &SourceItem) -> f64 {
-    match item {
-        SourceItem::Sample {
-            reading: Reading::Si(s),
-            ..
-        } => s.t_s,
-        SourceItem::Sample {
-            reading: Reading::Ticks(r),
-            ..
-        } => r.t_s,
-        SourceItem::Command { t_s, .. } | SourceItem::Note { t_s, .. } => *t_s,
-        SourceItem::Gps(f) => f.t_s,
-    }
 }
 
 const IMU_LINES: usize = 500;

@@ -1,6 +1,6 @@
 use super::*;
 use crate::nmea::{self as nmea_writer, FixFields};
-use crate::sample::{Reading, SiSample};
+use crate::source::common::testing::{fixes, item_t_s, notes, samples};
 use crate::source::serial::decode::TestCsvDecoder;
 
 fn processor(has_time: bool) -> LineProcessor {
@@ -35,54 +35,6 @@ fn run(p: &mut LineProcessor, events: Vec<ReaderEvent>) -> (Vec<SourceItem>, Opt
         }
     }
     (out.into_iter().collect(), error)
-}
-
-fn samples(items: &[SourceItem]) -> Vec<SiSample> {
-    items
-        .iter()
-        .filter_map(|i| match i {
-            SourceItem::Sample {
-                reading: Reading::Si(s),
-                truth: None,
-            } => Some(*s),
-            _ => None,
-        })
-        .collect()
-}
-
-fn fixes(items: &[SourceItem]) -> Vec<GpsFix> {
-    items
-        .iter()
-        .filter_map(|i| match i {
-            SourceItem::Gps(f) => Some((**f).clone()),
-            _ => None,
-        })
-        .collect()
-}
-
-fn notes(items: &[SourceItem]) -> Vec<(EventLevel, String)> {
-    items
-        .iter()
-        .filter_map(|i| match i {
-            SourceItem::Note { level, text, .. } => Some((*level, text.clone())),
-            _ => None,
-        })
-        .collect()
-}
-
-fn item_t_s(item: &SourceItem) -> f64 {
-    match item {
-        SourceItem::Sample {
-            reading: Reading::Si(s),
-            ..
-        } => s.t_s,
-        SourceItem::Sample {
-            reading: Reading::Ticks(r),
-            ..
-        } => r.t_s,
-        SourceItem::Command { t_s, .. } | SourceItem::Note { t_s, .. } => *t_s,
-        SourceItem::Gps(f) => f.t_s,
-    }
 }
 
 /// Samples and notes in sensor-time order (fixes may be older, see the module doc).
@@ -158,13 +110,7 @@ fn nmea_on_the_imu_port_becomes_fixes_on_the_sample_timeline_in_order() {
     let mut out = VecDeque::new();
     p.finish(&mut out);
     items.extend(out);
-    let fixes: Vec<_> = items
-        .iter()
-        .filter_map(|i| match i {
-            SourceItem::Gps(f) => Some(f.clone()),
-            _ => None,
-        })
-        .collect();
+    let fixes = fixes(&items);
     assert_eq!(fixes.len(), 5);
     for (k, f) in fixes.iter().enumerate() {
         // The GGA arrived just after sample 40k+10: it gets that sample's time, the first
@@ -403,13 +349,7 @@ fn a_partial_first_line_is_an_info_note_and_positions_in_lines_are_fixes() {
     let n = notes(&items);
     assert_eq!(n[0].0, EventLevel::Info);
     assert!(n[0].1.contains("the first 12 bytes"), "{n:?}");
-    let fixes: Vec<_> = items
-        .iter()
-        .filter_map(|i| match i {
-            SourceItem::Gps(f) => Some(f.clone()),
-            _ => None,
-        })
-        .collect();
+    let fixes = fixes(&items);
     assert_eq!(fixes.len(), 2);
     assert!((fixes[1].t_s - 0.02).abs() < 1e-9);
     assert!(fixes[1].position_world_m.unwrap().y > 11.0);
