@@ -191,6 +191,17 @@ pub(crate) mod testing {
         }
     }
 
+    /// Samples and notes in sensor-time order (a fix may be a little older than the samples
+    /// before it: it keeps its epoch's time, see `serial::imu`).
+    pub(crate) fn in_order_but_gps(items: &[SourceItem]) -> bool {
+        let times: Vec<f64> = items
+            .iter()
+            .filter(|i| !matches!(i, SourceItem::Gps(_)))
+            .map(item_t_s)
+            .collect();
+        times.windows(2).all(|w| w[0] <= w[1])
+    }
+
     /// The notes' texts alone.
     pub(crate) fn note_texts(items: &[SourceItem]) -> Vec<String> {
         notes(items).into_iter().map(|(_, text)| text).collect()

@@ -114,6 +114,18 @@ pub enum ColumnGroup {
 }
 
 impl ColumnGroup {
+    /// Its columns' names in messages ("gyro y").
+    fn roles(self) -> &'static [&'static str] {
+        match self {
+            ColumnGroup::Time => &["time"],
+            ColumnGroup::Gyro => &GYRO,
+            ColumnGroup::Accel => &ACCEL,
+            ColumnGroup::Mag => &MAG,
+            ColumnGroup::Temp => &["temp"],
+            ColumnGroup::Gps => &GPS,
+        }
+    }
+
     /// The mapping's key for it ("mag").
     pub fn as_str(self) -> &'static str {
         match self {
@@ -368,8 +380,7 @@ impl LineDecoder {
 
         let mut time = None;
         if let Some(g) = &map.time
-            && let Some(ix) =
-                self.locate_group(&g.columns, &["time"], g.optional, ColumnGroup::Time)?
+            && let Some(ix) = self.locate_group(g, ColumnGroup::Time)?
         {
             let unit: TimeUnit = self.unit_of(g, &ix, "time", None)?;
             need(&ix, g.optional);
@@ -380,24 +391,12 @@ impl LineDecoder {
                 "the log has no time column and the mapping gives no rate (rate=HZ)".into(),
             ));
         }
-        let Some(gyro) = self.locate_group(
-            &map.gyro.columns,
-            &GYRO,
-            map.gyro.optional,
-            ColumnGroup::Gyro,
-        )?
-        else {
+        let Some(gyro) = self.locate_group(&map.gyro, ColumnGroup::Gyro)? else {
             return Err(MappingError("the log has no gyro columns".into()));
         };
         let gyro_unit = self.unit_of(&map.gyro, &gyro, "gyro", None)?;
         need(&gyro, map.gyro.optional);
-        let Some(accel) = self.locate_group(
-            &map.accel.columns,
-            &ACCEL,
-            map.accel.optional,
-            ColumnGroup::Accel,
-        )?
-        else {
+        let Some(accel) = self.locate_group(&map.accel, ColumnGroup::Accel)? else {
             return Err(MappingError("the log has no accel columns".into()));
         };
         let accel_unit = self.unit_of(&map.accel, &accel, "accel", None)?;
@@ -405,7 +404,7 @@ impl LineDecoder {
 
         let mut mag = None;
         if let Some(g) = &map.mag
-            && let Some(ix) = self.locate_group(&g.columns, &MAG, g.optional, ColumnGroup::Mag)?
+            && let Some(ix) = self.locate_group(g, ColumnGroup::Mag)?
         {
             let unit: MagUnit = self.unit_of(g, &ix, "mag", None)?;
             need(&ix, g.optional);
@@ -413,8 +412,7 @@ impl LineDecoder {
         }
         let mut temp = None;
         if let Some(g) = &map.temp
-            && let Some(ix) =
-                self.locate_group(&g.columns, &["temp"], g.optional, ColumnGroup::Temp)?
+            && let Some(ix) = self.locate_group(g, ColumnGroup::Temp)?
         {
             let unit = self.unit_of(g, &ix, "temp", Some(TempUnit::Celsius))?;
             need(&ix, g.optional);
@@ -422,7 +420,7 @@ impl LineDecoder {
         }
         let mut gps = None;
         if let Some(g) = &map.gps
-            && let Some(ix) = self.locate_group(&g.columns, &GPS, g.optional, ColumnGroup::Gps)?
+            && let Some(ix) = self.locate_group(g, ColumnGroup::Gps)?
         {
             let lat_lon = fields::<2>(ix.get(..2).unwrap_or(&ix), "gps")?;
             if ix.len() > 3 {
@@ -447,16 +445,15 @@ impl LineDecoder {
     }
 
     /// The 0-based fields of a group's columns; `None` for an optional group the log lacks.
-    fn locate_group(
+    fn locate_group<U>(
         &mut self,
-        cols: &[ColumnRef],
-        roles: &[&str],
-        optional: bool,
+        g: &Group<U>,
         group: ColumnGroup,
     ) -> Result<Option<Vec<usize>>, MappingError> {
+        let (cols, optional) = (&g.columns, g.optional);
         let width = self.spans.len();
         let mut out = Vec::with_capacity(cols.len());
-        for (c, role) in cols.iter().zip(roles) {
+        for (c, role) in cols.iter().zip(group.roles()) {
             match self.locate(c, role, optional, width) {
                 Ok(i) => out.push(i),
                 Err(_) if optional => {

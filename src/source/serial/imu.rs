@@ -133,13 +133,22 @@ impl Notes {
         }
     }
 
-    /// A summary if one is due at `t_s` (or `force`d, at the end).
-    fn summary(&mut self, t_s: f64, force: bool) -> Option<String> {
-        let s = self.budget.summary(t_s, SUMMARY_EVERY_S, force)?;
-        Some(format!(
-            "{} more {} in the last {:.1} s ({} not shown in all); the last: {}",
-            s.count, self.what, s.over_s, s.total, s.last_text
-        ))
+    /// Queue `text` as a warning at `t_s`, if the budget lets it through.
+    fn give(&mut self, t_s: f64, text: String, out: &mut VecDeque<SourceItem>) {
+        if let Some(text) = self.offer(t_s, text) {
+            out.push_back(note(t_s, EventLevel::Warn, text));
+        }
+    }
+
+    /// Queue a summary if one is due at `t_s` (or `force`d, at the end).
+    fn summary(&mut self, t_s: f64, force: bool, out: &mut VecDeque<SourceItem>) {
+        if let Some(s) = self.budget.summary(t_s, SUMMARY_EVERY_S, force) {
+            let text = format!(
+                "{} more {} in the last {:.1} s ({} not shown in all); the last: {}",
+                s.count, self.what, s.over_s, s.total, s.last_text
+            );
+            out.push_back(note(t_s, EventLevel::Warn, text));
+        }
     }
 }
 
@@ -432,17 +441,20 @@ impl LineProcessor {
         }
         self.check_gga(out);
         let t_s = self.now_t_s();
-        for budget in [
+        self.summaries(t_s, true, out);
+        if let Some(text) = self.timing_summary() {
+            self.note(EventLevel::Info, text, out);
+        }
+    }
+
+    /// The summaries of suppressed notes due at `t_s` (all, if `force`d).
+    fn summaries(&mut self, t_s: f64, force: bool, out: &mut VecDeque<SourceItem>) {
+        for notes in [
             &mut self.skip_notes,
             &mut self.time_notes,
             &mut self.gps_notes,
         ] {
-            if let Some(text) = budget.summary(t_s, true) {
-                out.push_back(note(t_s, EventLevel::Warn, text));
-            }
-        }
-        if let Some(text) = self.timing_summary() {
-            self.note(EventLevel::Info, text, out);
+            notes.summary(t_s, force, out);
         }
     }
 
@@ -502,10 +514,7 @@ impl LineProcessor {
     }
 
     fn gps_problem(&mut self, text: String, out: &mut VecDeque<SourceItem>) {
-        let t_s = self.now_t_s();
-        if let Some(text) = self.gps_notes.offer(t_s, text) {
-            out.push_back(note(t_s, EventLevel::Warn, text));
-        }
+        self.gps_notes.give(self.now_t_s(), text, out);
     }
 
     fn imu_line(
@@ -546,18 +555,12 @@ impl LineProcessor {
             ));
         }
         let text = format!("{port} line {line} skipped: {reason}");
-        let t_s = self.now_t_s();
-        if let Some(text) = self.skip_notes.offer(t_s, text) {
-            out.push_back(note(t_s, EventLevel::Warn, text));
-        }
+        self.skip_notes.give(self.now_t_s(), text, out);
         Ok(())
     }
 
     fn time_note(&mut self, text: String, out: &mut VecDeque<SourceItem>) {
-        let t_s = self.now_t_s();
-        if let Some(text) = self.time_notes.offer(t_s, text) {
-            out.push_back(note(t_s, EventLevel::Warn, text));
-        }
+        self.time_notes.give(self.now_t_s(), text, out);
     }
 
     fn sample(
@@ -693,15 +696,7 @@ impl LineProcessor {
         if let Some(fix) = self.nmea.flush_stale(t_s) {
             self.emit_fix(fix, out);
         }
-        for budget in [
-            &mut self.skip_notes,
-            &mut self.time_notes,
-            &mut self.gps_notes,
-        ] {
-            if let Some(text) = budget.summary(t_s, false) {
-                out.push_back(note(t_s, EventLevel::Warn, text));
-            }
-        }
+        self.summaries(t_s, false, out);
     }
 
     /// The timing of the run in one line.

@@ -5,7 +5,7 @@
 use super::decode::TestCsvDecoder;
 use super::*;
 use crate::nmea::{self as nmea_writer, FixFields};
-use crate::source::common::testing::{fixes, item_t_s, note_texts as notes, samples};
+use crate::source::common::testing::{fixes, in_order_but_gps, note_texts as notes, samples};
 use serialport::{SerialPort, TTYPort};
 use std::io::Write;
 use std::thread;
@@ -66,17 +66,6 @@ fn drain(source: &mut SerialImuSource) -> (Vec<SourceItem>, anyhow::Error) {
             Err(e) => return (items, e),
         }
     }
-}
-
-/// Samples and notes in sensor-time order (a fix may be a little older than the samples
-/// before it, see `imu`).
-fn in_order_but_gps(items: &[SourceItem]) -> bool {
-    let times: Vec<f64> = items
-        .iter()
-        .filter(|i| !matches!(i, SourceItem::Gps(_)))
-        .map(item_t_s)
-        .collect();
-    times.windows(2).all(|w| w[0] <= w[1])
 }
 
 const IMU_LINES: usize = 500;

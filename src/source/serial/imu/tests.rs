@@ -1,6 +1,6 @@
 use super::*;
 use crate::nmea::{self as nmea_writer, FixFields};
-use crate::source::common::testing::{fixes, item_t_s, notes, samples};
+use crate::source::common::testing::{fixes, in_order_but_gps, item_t_s, notes, samples};
 use crate::source::serial::decode::TestCsvDecoder;
 
 fn processor(has_time: bool) -> LineProcessor {
@@ -38,15 +38,6 @@ fn run(p: &mut LineProcessor, events: Vec<ReaderEvent>) -> (Vec<SourceItem>, Opt
 }
 
 /// Samples and notes in sensor-time order (fixes may be older, see the module doc).
-fn in_order_but_gps(items: &[SourceItem]) -> bool {
-    let times: Vec<f64> = items
-        .iter()
-        .filter(|i| !matches!(i, SourceItem::Gps(_)))
-        .map(item_t_s)
-        .collect();
-    times.windows(2).all(|w| w[0] <= w[1])
-}
-
 fn imu_line(t_ms: f64, k: usize) -> String {
     format!("{t_ms},{},0.02,0.03,0.1,0.2,9.8", k as f64 * 0.001)
 }
