@@ -9,7 +9,7 @@
 //!   counted (each source words its own notes and summaries around the count).
 //!
 //! The sample held back until the next one confirms its time is the timeline's own
-//! ([`super::import::Timeline`] holds the payload: [`super::import::timeline::Holding`]).
+//! ([`super::import::HoldingTimeline`] holds the payload).
 
 /// Longest line of a log file kept, bytes. A log line is a few hundred; the cap only keeps a
 /// binary file taken for a log from being read into memory whole, so it is generous: a long

@@ -1,6 +1,7 @@
 //! A log on disk as a [`Source`]: lines through the [`LineDecoder`], times through the
-//! [`Timeline`], out as `Reading::Si` samples in our body frame, GPS fixes where the log has
-//! positions, and a `Note` for every line skipped and every time jump, at its place in the
+//! [`HoldingTimeline`] (which holds a sample back until the next confirms its time), out as
+//! `Reading::Si` samples in our body frame, GPS fixes where the log has positions, and a
+//! `Note` for every line skipped and every time jump, at its place in the
 //! stream and with its `file:line`.
 //!
 //! Opening reads the start of the log once to fail early (a missing file, a column name not in
