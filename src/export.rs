@@ -21,52 +21,112 @@
 //! filter's columns are NaN before it starts. Values are written with Rust's shortest
 //! round-trip formatting, so nothing is lost to printing.
 
+use crate::nav::solution::Solution;
+use crate::nav::{FilterState, NavState};
 use crate::output::NavRecord;
 use anyhow::{Context, Result};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-pub const HEADER: &str = "t_s,qw,qx,qy,qz,bank_deg,pitch_deg,heading_deg,\
-pos_e_m,pos_n_m,pos_u_m,vel_e_m_s,vel_n_m_s,vel_u_m_s,\
-gyro_bias_x_deg_s,gyro_bias_y_deg_s,gyro_bias_z_deg_s,\
-accel_x_m_s2,accel_y_m_s2,accel_z_m_s2,gyro_x_deg_s,gyro_y_deg_s,gyro_z_deg_s,\
-feedback,initialized";
+/// One column: its name (units in it) and how a value is had. Names and values live in one
+/// list, so the header and the rows cannot fall out of step.
+type Column<T> = (&'static str, fn(&T) -> f64);
 
-/// The filter's columns, after [`HEADER`] when the filter runs.
-pub const FILTER_HEADER: &str = "filter_qw,filter_qx,filter_qy,filter_qz,\
-filter_bank_deg,filter_pitch_deg,filter_heading_deg,\
-filter_pos_e_m,filter_pos_n_m,filter_pos_u_m,filter_vel_e_m_s,filter_vel_n_m_s,filter_vel_u_m_s,\
-filter_gyro_bias_x_deg_s,filter_gyro_bias_y_deg_s,filter_gyro_bias_z_deg_s,\
-filter_accel_bias_x_m_s2,filter_accel_bias_y_m_s2,filter_accel_bias_z_m_s2,\
-filter_tilt_sigma_deg,filter_heading_sigma_deg,filter_pos_sigma_e_m,filter_pos_sigma_n_m,filter_pos_sigma_u_m,\
-filter_at_rest,filter_initialized";
-
-/// A solution's columns: quaternion (w ≥ 0: q and −q are the same attitude, the one with
-/// w ≥ 0 keeps the columns continuous), the seed's Euler angles, position, velocity, gyro bias.
-fn solution_values(sol: &crate::nav::solution::Solution) -> [f64; 16] {
+/// The attitude quaternion with w ≥ 0: q and −q are the same attitude, the one with w ≥ 0
+/// keeps the columns continuous.
+fn q_positive(sol: &Solution) -> nalgebra::Quaternion<f64> {
     let q = *sol.world_from_body.quaternion();
-    let q = if q.w < 0.0 { -q } else { q };
-    let (p, v) = (sol.position_world_m, sol.velocity_world_m_s);
-    let b = sol.gyro_bias_body_rad_s.map(f64::to_degrees);
-    [
-        q.w,
-        q.i,
-        q.j,
-        q.k,
-        sol.angles.bank_rad.to_degrees(),
-        sol.angles.pitch_rad.to_degrees(),
-        sol.angles.compass_heading_deg(),
-        p.x,
-        p.y,
-        p.z,
-        v.x,
-        v.y,
-        v.z,
-        b.x,
-        b.y,
-        b.z,
-    ]
+    if q.w < 0.0 { -q } else { q }
+}
+
+/// A solution's columns, every mode's: quaternion, the seed's Euler angles, position,
+/// velocity, gyro bias.
+const SOLUTION: [Column<Solution>; 16] = [
+    ("qw", |s| q_positive(s).w),
+    ("qx", |s| q_positive(s).i),
+    ("qy", |s| q_positive(s).j),
+    ("qz", |s| q_positive(s).k),
+    ("bank_deg", |s| s.angles.bank_rad.to_degrees()),
+    ("pitch_deg", |s| s.angles.pitch_rad.to_degrees()),
+    ("heading_deg", |s| s.angles.compass_heading_deg()),
+    ("pos_e_m", |s| s.position_world_m.x),
+    ("pos_n_m", |s| s.position_world_m.y),
+    ("pos_u_m", |s| s.position_world_m.z),
+    ("vel_e_m_s", |s| s.velocity_world_m_s.x),
+    ("vel_n_m_s", |s| s.velocity_world_m_s.y),
+    ("vel_u_m_s", |s| s.velocity_world_m_s.z),
+    ("gyro_bias_x_deg_s", |s| {
+        s.gyro_bias_body_rad_s.x.to_degrees()
+    }),
+    ("gyro_bias_y_deg_s", |s| {
+        s.gyro_bias_body_rad_s.y.to_degrees()
+    }),
+    ("gyro_bias_z_deg_s", |s| {
+        s.gyro_bias_body_rad_s.z.to_degrees()
+    }),
+];
+
+/// The corrected sensor readings and the levelling's flags (1/0), after its solution.
+const READINGS: [Column<NavState>; 8] = [
+    ("accel_x_m_s2", |s| s.imu.accel_body_m_s2.x),
+    ("accel_y_m_s2", |s| s.imu.accel_body_m_s2.y),
+    ("accel_z_m_s2", |s| s.imu.accel_body_m_s2.z),
+    ("gyro_x_deg_s", |s| s.imu.gyro_body_rad_s.x.to_degrees()),
+    ("gyro_y_deg_s", |s| s.imu.gyro_body_rad_s.y.to_degrees()),
+    ("gyro_z_deg_s", |s| s.imu.gyro_body_rad_s.z.to_degrees()),
+    ("feedback", |s| f64::from(u8::from(s.levelling.feedback_on))),
+    ("initialized", |s| f64::from(u8::from(s.initialized))),
+];
+
+/// The filter's own columns after its solution: accelerometer bias, 1σ, flags (1/0).
+const FILTER_EXTRA: [Column<FilterState>; 10] = [
+    ("filter_accel_bias_x_m_s2", |f| {
+        f.solution.accel_bias_body_m_s2.x
+    }),
+    ("filter_accel_bias_y_m_s2", |f| {
+        f.solution.accel_bias_body_m_s2.y
+    }),
+    ("filter_accel_bias_z_m_s2", |f| {
+        f.solution.accel_bias_body_m_s2.z
+    }),
+    ("filter_tilt_sigma_deg", |f| {
+        f.solution
+            .sigma
+            .map_or(f64::NAN, |g| g.attitude_world_rad.xy().norm().to_degrees())
+    }),
+    ("filter_heading_sigma_deg", |f| {
+        f.solution
+            .sigma
+            .map_or(f64::NAN, |g| g.attitude_world_rad.z.to_degrees())
+    }),
+    ("filter_pos_sigma_e_m", |f| {
+        f.solution.sigma.map_or(f64::NAN, |g| g.position_world_m.x)
+    }),
+    ("filter_pos_sigma_n_m", |f| {
+        f.solution.sigma.map_or(f64::NAN, |g| g.position_world_m.y)
+    }),
+    ("filter_pos_sigma_u_m", |f| {
+        f.solution.sigma.map_or(f64::NAN, |g| g.position_world_m.z)
+    }),
+    ("filter_at_rest", |f| {
+        f64::from(u8::from(f.diagnostics.at_rest))
+    }),
+    ("filter_initialized", |_| 1.0),
+];
+
+/// The header line: `t_s`, the levelling's solution and the readings, then — with the filter
+/// running — the filter's solution (prefixed `filter_`) and its own columns.
+pub fn header(with_filter: bool) -> String {
+    let mut names: Vec<String> = std::iter::once("t_s".to_string())
+        .chain(SOLUTION.iter().map(|c| c.0.to_string()))
+        .chain(READINGS.iter().map(|c| c.0.to_string()))
+        .collect();
+    if with_filter {
+        names.extend(SOLUTION.iter().map(|c| format!("filter_{}", c.0)));
+        names.extend(FILTER_EXTRA.iter().map(|c| c.0.to_string()));
+    }
+    names.join(",")
 }
 
 /// Writes the solution rows.
@@ -79,6 +139,8 @@ pub struct NavExport {
     rows: u64,
     /// Whether the filter's columns are written (decided by the first record).
     filter_columns: Option<bool>,
+    /// One row's values, reused (no allocation per record).
+    values: Vec<f64>,
 }
 
 impl NavExport {
@@ -94,6 +156,7 @@ impl NavExport {
             next_t_s: f64::NEG_INFINITY,
             rows: 0,
             filter_columns: None,
+            values: Vec::new(),
         })
     }
 
@@ -118,62 +181,43 @@ impl NavExport {
     fn row(&mut self, r: &NavRecord) -> std::io::Result<()> {
         let s = &r.state;
         let with_filter = *self.filter_columns.get_or_insert_with(|| {
-            let _ = if s.filter.is_some() {
-                writeln!(self.out, "{HEADER},{FILTER_HEADER}")
-            } else {
-                writeln!(self.out, "{HEADER}")
-            };
+            let _ = writeln!(self.out, "{}", header(s.filter.is_some()));
             s.filter.is_some()
         });
-        let a = s.imu.accel_body_m_s2;
-        let w = s.imu.gyro_body_rad_s.map(f64::to_degrees);
-        let mut values = [0.0; 23];
-        values[0] = r.reading.t_s();
-        values[1..17].copy_from_slice(&solution_values(&s.levelling.solution));
-        values[17..].copy_from_slice(&[a.x, a.y, a.z, w.x, w.y, w.z]);
-        for v in values {
+        let values = &mut self.values;
+        values.clear();
+        values.push(r.reading.t_s());
+        values.extend(SOLUTION.iter().map(|c| (c.1)(&s.levelling.solution)));
+        values.extend(READINGS.iter().map(|c| (c.1)(s)));
+        if with_filter {
+            // NaN before the filter starts; its flags 0.
+            match s.filter.as_ref().filter(|f| f.initialized) {
+                Some(f) => {
+                    values.extend(SOLUTION.iter().map(|c| (c.1)(&f.solution)));
+                    values.extend(FILTER_EXTRA.iter().map(|c| (c.1)(f)));
+                }
+                None => {
+                    let numbers = SOLUTION.len() + FILTER_EXTRA.len() - 2;
+                    values.extend(std::iter::repeat_n(f64::NAN, numbers));
+                    values.extend([0.0, 0.0]);
+                }
+            }
+        }
+        for (k, v) in values.iter().enumerate() {
             // Shortest round-trip form (a replay's export compares bit for bit); `+ 0.0`
             // turns a −0 (a level board's bank, say) into 0 and changes nothing else.
-            write!(self.out, "{},", v + 0.0)?;
-        }
-        write!(
-            self.out,
-            "{},{}",
-            u8::from(s.levelling.feedback_on),
-            u8::from(s.initialized)
-        )?;
-        if with_filter {
-            self.filter_row(s)?;
+            let sep = if k == 0 { "" } else { "," };
+            write!(self.out, "{sep}{}", v + 0.0)?;
         }
         writeln!(self.out)?;
         self.rows += 1;
         Ok(())
     }
 
-    fn filter_row(&mut self, s: &crate::nav::NavState) -> std::io::Result<()> {
-        let f = s.filter.as_ref().filter(|f| f.initialized);
-        let mut values = [f64::NAN; 24];
-        if let Some(f) = f {
-            let sol = &f.solution;
-            let a = sol.accel_bias_body_m_s2;
-            let sg = sol.sigma;
-            let tilt = sg.map_or(f64::NAN, |g| g.attitude_world_rad.xy().norm().to_degrees());
-            let heading = sg.map_or(f64::NAN, |g| g.attitude_world_rad.z.to_degrees());
-            let ps = sg.map_or(nalgebra::Vector3::repeat(f64::NAN), |g| g.position_world_m);
-            values[..16].copy_from_slice(&solution_values(sol));
-            values[16..].copy_from_slice(&[a.x, a.y, a.z, tilt, heading, ps.x, ps.y, ps.z]);
-        }
-        for v in values {
-            write!(self.out, ",{}", v + 0.0)?;
-        }
-        let at_rest = f.is_some_and(|f| f.diagnostics.at_rest);
-        write!(self.out, ",{},{}", u8::from(at_rest), u8::from(f.is_some()))
-    }
-
     /// Flush and close; returns the number of rows written.
     pub fn finish(mut self) -> Result<u64> {
         if self.filter_columns.is_none() {
-            writeln!(self.out, "{HEADER}")
+            writeln!(self.out, "{}", header(false))
                 .with_context(|| format!("writing {}", self.path.display()))?;
         }
         self.out
