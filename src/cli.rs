@@ -85,7 +85,7 @@ pub enum CalibrateCmd {
 #[derive(Debug, Args)]
 pub struct CalibrateCheckArgs {
     /// Number of simulated units (seeds 1…N).
-    #[arg(long, default_value_t = 10, value_parser = parse_seed_count)]
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(SEED_COUNT_RANGE))]
     pub seeds: u64,
     /// The board file the units are drawn from (default: the seed's).
     #[arg(long, value_name = "NAME|FILE.toml")]
@@ -138,7 +138,7 @@ pub struct AllanArgs {
 #[derive(Debug, Clone, Args)]
 pub struct AccuracyArgs {
     /// Number of random seeds (simulated board units) per scenario.
-    #[arg(long, default_value_t = 20, value_parser = parse_seed_count, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u64).range(SEED_COUNT_RANGE), allow_negative_numbers = true)]
     pub seeds: u64,
     /// Board description to simulate (default: the seed's board, assets/board.toml).
     #[arg(long, value_name = "FILE.toml")]
@@ -172,7 +172,7 @@ pub struct ScoreArgs {
 pub struct DriftArgs {
     /// Number of random seeds (board units) per experiment. Ten leave a median uncertain by
     /// about a third; forty settle it to about a sixth.
-    #[arg(long, default_value_t = 40, value_parser = parse_seed_count, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 40, value_parser = clap::value_parser!(u64).range(SEED_COUNT_RANGE), allow_negative_numbers = true)]
     pub seeds: u64,
     /// Also write one recording per experiment (seed 1) into this directory, to look at.
     #[arg(long, value_name = "DIR")]
@@ -222,7 +222,7 @@ pub struct SimArgs {
     #[arg(long, value_name = "NAME|FILE.toml")]
     pub board: Option<PathBuf>,
     /// Random seed of the simulated board (sensor errors and noise): same seed, same recording.
-    #[arg(long, default_value_t = DEFAULT_SEED, allow_negative_numbers = true, value_parser = parse_seed)]
+    #[arg(long, default_value_t = DEFAULT_SEED, allow_negative_numbers = true, value_parser = clap::value_parser!(u64))]
     pub seed: u64,
 }
 
@@ -472,7 +472,7 @@ pub struct SeriesArgs {
     #[arg(long, value_parser = parse_duration_s, allow_negative_numbers = true, conflicts_with = "file")]
     pub duration: Option<f64>,
     /// The simulation's random seed: the board unit.
-    #[arg(long, default_value_t = DEFAULT_SEED, allow_negative_numbers = true, value_parser = parse_seed, conflicts_with = "file")]
+    #[arg(long, default_value_t = DEFAULT_SEED, allow_negative_numbers = true, value_parser = clap::value_parser!(u64), conflicts_with = "file")]
     pub seed: u64,
     /// Board description: the simulated board, or the one a raw recording's ticks are read
     /// with (default: the recording's built-in board, else the seed's).
@@ -489,13 +489,13 @@ pub struct SerialPortArgs {
     #[command(flatten)]
     pub layout: LayoutArgs,
     /// Baud rate of the IMU port.
-    #[arg(long, default_value_t = 115_200, value_parser = parse_baud)]
+    #[arg(long, default_value_t = 115_200, value_parser = clap::value_parser!(u32).range(BAUD_RANGE))]
     pub baud: u32,
     /// A GPS sending NMEA on a second port (NMEA lines on the IMU port are read too).
     #[arg(long, value_name = "PORT")]
     pub gps_port: Option<String>,
     /// Baud rate of the GPS port.
-    #[arg(long, default_value_t = 9_600, value_parser = parse_baud)]
+    #[arg(long, default_value_t = 9_600, value_parser = clap::value_parser!(u32).range(BAUD_RANGE))]
     pub gps_baud: u32,
     /// The IMU's nominal sample rate, Hz (default: measured over the first second).
     #[arg(long, value_parser = parse_rate_hz, allow_negative_numbers = true)]
@@ -525,7 +525,7 @@ pub struct RecordArgs {
     #[command(flatten)]
     pub layout: LayoutArgs,
     /// Baud rate of the serial port (default 115200).
-    #[arg(long, value_parser = parse_baud)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(BAUD_RANGE))]
     pub baud: Option<u32>,
     /// Stop a serial recording after this many seconds (default: until Ctrl-C or the device goes).
     #[arg(long, value_parser = parse_duration_s, allow_negative_numbers = true)]
@@ -746,34 +746,11 @@ pub fn parse_rate_hz(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
-/// A random seed: any whole number from 0.
-fn parse_seed(s: &str) -> Result<u64, String> {
-    s.trim()
-        .parse()
-        .map_err(|_| format!("'{s}' is not a seed (a whole number from 0)"))
-}
+/// How many seeds a report runs (clap's ranged parser checks it).
+pub const SEED_COUNT_RANGE: std::ops::RangeInclusive<u64> = 1..=1000;
 
-/// How many seeds the drift report runs: 1 to 1000.
-fn parse_seed_count(s: &str) -> Result<u64, String> {
-    match s.trim().parse::<u64>() {
-        Ok(n @ 1..=1000) => Ok(n),
-        _ => Err(format!(
-            "'{s}': the number of seeds is a whole number from 1 to 1000"
-        )),
-    }
-}
-
-/// A serial baud rate: a whole number from 50 (the slowest standard rate) to 4 Mbaud.
-fn parse_baud(s: &str) -> Result<u32, String> {
-    let v: u32 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}' is not a baud rate (a whole number such as 115200)"))?;
-    if !(50..=4_000_000).contains(&v) {
-        return Err(format!("{v} baud: a baud rate is from 50 to 4000000"));
-    }
-    Ok(v)
-}
+/// A serial baud rate: from 50 (the slowest standard rate) to 4 Mbaud.
+pub const BAUD_RANGE: std::ops::RangeInclusive<i64> = 50..=4_000_000;
 
 fn parse_duration_s(s: &str) -> Result<f64, String> {
     let v = parse_number(s)?;
@@ -811,6 +788,33 @@ mod tests {
 
     fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
         Cli::try_parse_from(std::iter::once("lowcost-ins").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn seeds_counts_and_baud_rates_are_checked_by_their_ranged_parsers() {
+        for ok in [["drift", "--seeds", "1"], ["drift", "--seeds", "1000"]] {
+            assert!(parse(&ok).is_ok(), "{ok:?}");
+        }
+        for bad in [
+            ["drift", "--seeds", "0"],
+            ["drift", "--seeds", "1001"],
+            ["drift", "--seeds", "x"],
+        ] {
+            let e = parse(&bad).unwrap_err();
+            assert_eq!(e.kind(), clap::error::ErrorKind::ValueValidation, "{bad:?}");
+        }
+        assert!(parse(&["--seed", "-1"]).is_err());
+        assert_eq!(
+            parse(&["--seed", "18446744073709551615"])
+                .unwrap()
+                .run
+                .sim
+                .seed,
+            u64::MAX
+        );
+        let serial = |baud: &str| parse(&["serial", "/dev/ttyUSB0", "--baud", baud]);
+        assert!(serial("50").is_ok() && serial("4000000").is_ok());
+        assert!(serial("49").is_err() && serial("4000001").is_err());
     }
 
     #[test]
