@@ -346,20 +346,12 @@ fn allan_speed(duration_s: f64, rate_hz: f64) -> Result<()> {
             draw(5, &mut rng),
         ));
     }
-    let series = crate::series::Series {
-        source: "bench: white noise and a random walk".into(),
+    let series = crate::series::Series::from_motion(
+        "bench: white noise and a random walk",
         rate_hz,
-        t_s: (0..n).map(|i| i as f64 / rate_hz).collect(),
-        accel_m_s2: accel,
-        gyro_rad_s: gyro,
-        temp_c: vec![f64::NAN; n],
-        board: None,
-        recorded_board: None,
-        sim_seed: None,
-        true_bias: Vec::new(),
-        missing_records: 0,
-        first_gap_t_s: None,
-    };
+        accel,
+        gyro,
+    );
     let settings = crate::allan::AllanSettings::default();
     let tau0_s = 1.0 / rate_hz;
     let t0 = Instant::now();

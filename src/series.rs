@@ -59,6 +59,31 @@ pub fn channel_value(s: &Series, ch: Channel, i: usize) -> f64 {
 }
 
 impl Series {
+    /// A series of motion samples held in memory, at a fixed rate from t = 0 (no board, no
+    /// temperature): what a benchmark or a test analyses.
+    pub fn from_motion(
+        source: &str,
+        rate_hz: f64,
+        accel_m_s2: Vec<Vector3<f64>>,
+        gyro_rad_s: Vec<Vector3<f64>>,
+    ) -> Self {
+        let n = accel_m_s2.len();
+        Self {
+            source: source.to_string(),
+            rate_hz,
+            t_s: (0..n).map(|i| i as f64 / rate_hz).collect(),
+            accel_m_s2,
+            gyro_rad_s,
+            temp_c: vec![f64::NAN; n],
+            board: None,
+            recorded_board: None,
+            sim_seed: None,
+            true_bias: Vec::new(),
+            missing_records: 0,
+            first_gap_t_s: None,
+        }
+    }
+
     pub fn len(&self) -> usize {
         self.t_s.len()
     }
@@ -75,14 +100,10 @@ impl Series {
     /// The first sample with a non-finite motion value: (index, time, channel name).
     pub fn first_non_finite(&self) -> Option<(usize, f64, &'static str)> {
         (0..self.len()).find_map(|i| {
-            let a = self.accel_m_s2[i];
-            let w = self.gyro_rad_s[i];
-            let names = ["ax", "ay", "az", "wx", "wy", "wz"];
-            let values = [a.x, a.y, a.z, w.x, w.y, w.z];
-            values
+            crate::board::MOTION_CHANNELS
                 .iter()
-                .position(|v| !v.is_finite())
-                .map(|k| (i, self.t_s[i], names[k]))
+                .find(|&&ch| !channel_value(self, ch, i).is_finite())
+                .map(|ch| (i, self.t_s[i], ch.name()))
         })
     }
 

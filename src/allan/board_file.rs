@@ -16,6 +16,7 @@ use super::fit::{Chain, fit_board};
 use super::model::{alias_factor, datasheet_density};
 use super::units::sig3;
 use super::{Analysis, ChannelAllan};
+use crate::accuracy::median;
 use crate::board::{BoardDescription, PartKind};
 use anyhow::{Context, Result, bail};
 
@@ -41,18 +42,6 @@ pub struct PartFigures {
     pub datasheet_b: f64,
     /// Whether this board's filter and quantisation were taken out of the white noise.
     pub own_chain: bool,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n == 0 {
-        f64::NAN
-    } else if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 /// The lines of the table `[part.NAME]`: (first line after the header, end line).

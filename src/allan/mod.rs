@@ -28,15 +28,7 @@ use fit::NoiseFit;
 use model::PartModel;
 use units::Sensor;
 
-/// The motion channels, in record order.
-pub const MOTION_CHANNELS: [Channel; 6] = [
-    Channel::Ax,
-    Channel::Ay,
-    Channel::Az,
-    Channel::Wx,
-    Channel::Wy,
-    Channel::Wz,
-];
+pub use crate::board::MOTION_CHANNELS;
 
 /// How the curves are computed and fitted.
 #[derive(Debug, Clone, Copy, PartialEq)]

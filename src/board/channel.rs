@@ -26,6 +26,16 @@ pub enum Channel {
     Temp,
 }
 
+/// The motion channels (all but the temperature), in record order.
+pub const MOTION_CHANNELS: [Channel; 6] = [
+    Channel::Ax,
+    Channel::Ay,
+    Channel::Az,
+    Channel::Wx,
+    Channel::Wy,
+    Channel::Wz,
+];
+
 /// All channels in record order.
 pub const CHANNELS: [Channel; CHANNEL_COUNT] = [
     Channel::Ax,

@@ -14,5 +14,5 @@ pub mod description;
 pub mod filter;
 
 pub use adc::{ADC_MAX_TICKS, Adc};
-pub use channel::{BoardSpec, CHANNEL_COUNT, CHANNELS, Channel, ChannelSpec};
+pub use channel::{BoardSpec, CHANNEL_COUNT, CHANNELS, Channel, ChannelSpec, MOTION_CHANNELS};
 pub use description::{BoardDescription, PartErrors, PartKind};

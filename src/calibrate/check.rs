@@ -178,7 +178,7 @@ pub fn check_unit(base: &Board, seed: u64) -> Result<UnitCheck> {
     let (fa, fg) = (&cal.motion.accel, &cal.motion.gyro);
     // The accelerometers: zero offsets against the unit's true zero during the run, and the
     // metric LᵀL, which a rotation of the triad leaves alone.
-    let (_, c_true) = super::true_triad(&e, Channel::Ax, 25.0);
+    let c_true = super::true_correction(&e, Channel::Ax);
     let z_true = cal.motion.accel_true_zero_m_s2;
     let mut accel_worst: f64 = 0.0;
     for k in 0..3 {
@@ -199,7 +199,7 @@ pub fn check_unit(base: &Board, seed: u64) -> Result<UnitCheck> {
             accel_worst = accel_worst.max((m_fit[(i, j)] - m_true[(i, j)]).abs() / s);
         }
     }
-    let (_, cg_true) = super::true_triad(&e, Channel::Wx, 25.0);
+    let cg_true = super::true_correction(&e, Channel::Wx);
     let zg_true = cal.motion.gyro_true_zero_rad_s;
     let mut gyro_worst: f64 = 0.0;
     for k in 0..3 {
@@ -212,12 +212,11 @@ pub fn check_unit(base: &Board, seed: u64) -> Result<UnitCheck> {
             gyro_worst = gyro_worst.max((fg.correction[(k, j)] - cg_true[(k, j)]).abs() / s);
         }
     }
-    let names = ["ax", "ay", "az", "wx", "wy", "wz"];
-    let chamber_worst = cal
-        .chamber
+    let chamber_ratio = cal.chamber.map(|(u, r)| u / r.max(1e-300));
+    let chamber_worst = chamber_ratio
         .iter()
-        .zip(names)
-        .map(|(&(u, r), n)| (u / r.max(1e-300), n))
+        .zip(crate::board::MOTION_CHANNELS.map(Channel::name))
+        .map(|(&ratio, n)| (ratio, n))
         .fold((f64::MAX, ""), |a, b| if b.0 < a.0 { b } else { a });
     let table4 = |board: &BoardDescription| -> Result<(f64, f64)> {
         let r = Experiment::on(Arc::new(board.clone()), "still", 300.0, false).run(seed)?;
@@ -228,7 +227,7 @@ pub fn check_unit(base: &Board, seed: u64) -> Result<UnitCheck> {
         accel_worst_sigma: accel_worst,
         gyro_worst_sigma: gyro_worst,
         chamber_worst,
-        chamber_ratio: cal.chamber.map(|(u, r)| u / r.max(1e-300)),
+        chamber_ratio,
         table4_before: table4(&base.description)?,
         table4_after: table4(&cal.board.description)?,
     })
@@ -266,10 +265,7 @@ pub fn run(board: Option<&std::path::Path>, seeds: u64) -> Result<()> {
             c.table4_after.1
         );
     }
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
+    let median = crate::accuracy::median;
     let tilt_before = median(checks.iter().map(|c| c.table4_before.0).collect());
     let tilt_after = median(checks.iter().map(|c| c.table4_after.0).collect());
     let head_before = median(checks.iter().map(|c| c.table4_before.1).collect());
@@ -279,7 +275,8 @@ pub fn run(board: Option<&std::path::Path>, seeds: u64) -> Result<()> {
         tilt_before / tilt_after,
         head_before / head_after
     );
-    let ratios: Vec<String> = ["ax", "ay", "az", "wx", "wy", "wz"]
+    let ratios: Vec<String> = crate::board::MOTION_CHANNELS
+        .map(Channel::name)
         .iter()
         .enumerate()
         .map(|(k, n)| {

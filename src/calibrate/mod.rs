@@ -314,22 +314,17 @@ fn truth(s: &Series) -> Option<BoardErrors> {
     Some(crate::source::sim::unit_errors(&board.description, seed))
 }
 
-/// The true triad of a simulated unit: zero offsets at `temp_c` and the correction that
-/// undoes its sensitivities and axes (rows (1 + s_i)·axis_iᵀ of the sensing matrix).
-pub fn true_triad(e: &BoardErrors, first: Channel, temp_c: f64) -> (Vector3<f64>, Matrix3<f64>) {
+/// The correction that undoes a simulated unit's sensitivities and axes on the triad from
+/// `first` (the inverse of the sensing matrix, rows (1 + s_i)·axis_iᵀ). Its zeros come from
+/// the run's truth instead ([`true_zeros`]): they move with temperature and wander.
+pub fn true_correction(e: &BoardErrors, first: Channel) -> Matrix3<f64> {
     let k0 = first.index();
     let mut sensing = Matrix3::zeros();
-    let mut zero = Vector3::zeros();
     for k in 0..3 {
         let c = &e.channels[k0 + k];
-        let row = c.axis_body.transpose() * (1.0 + c.sensitivity_error);
-        sensing.set_row(k, &row);
-        zero[k] = c.zero_offset_si + e.temperature_bias(CHANNELS[k0 + k], temp_c, 0.0);
+        sensing.set_row(k, &(c.axis_body.transpose() * (1.0 + c.sensitivity_error)));
     }
-    (
-        zero,
-        sensing.try_inverse().unwrap_or_else(Matrix3::identity),
-    )
+    sensing.try_inverse().unwrap_or_else(Matrix3::identity)
 }
 
 fn fit_accel(s: &Series) -> Result<(accel::AccelFit, String)> {
@@ -345,7 +340,7 @@ fn fit_accel(s: &Series) -> Result<(accel::AccelFit, String)> {
         fit.residual_rms_m_s2 * mg
     );
     let metric = fit.correction.transpose() * fit.correction;
-    let truth = truth(s).map(|e| true_triad(&e, Channel::Ax, 25.0));
+    let truth = truth(s).map(|e| true_correction(&e, Channel::Ax));
     let zeros = true_zeros(s);
     for k in 0..3 {
         out.push_str(&format!(
@@ -356,7 +351,7 @@ fn fit_accel(s: &Series) -> Result<(accel::AccelFit, String)> {
             (1.0 / fit.correction[(k, k)] - 1.0) * 100.0,
             fit.correction_sigma[(k, k)] * 100.0,
         ));
-        if let (Some((_, c)), Some((z, _))) = (&truth, &zeros) {
+        if let (Some(c), Some((z, _))) = (&truth, &zeros) {
             let m = c.transpose() * c;
             out.push_str(&format!(
                 "   (true: zero {:+8.2} mg, metric {:+.4} vs fitted {:+.4})",
@@ -392,7 +387,7 @@ fn fit_gyro(
         fit.nominal_rms_rad_s * d,
         fit.residual_rms_rad_s * d
     );
-    let truth = truth(s).map(|e| true_triad(&e, Channel::Wx, 25.0));
+    let truth = truth(s).map(|e| true_correction(&e, Channel::Wx));
     let zeros = true_zeros(s);
     for k in 0..3 {
         out.push_str(&format!(
@@ -403,7 +398,7 @@ fn fit_gyro(
             (1.0 / fit.correction[(k, k)] - 1.0) * 100.0,
             fit.correction_sigma[(k, k)] * 100.0,
         ));
-        if let (Some((_, c)), Some((_, z))) = (&truth, &zeros) {
+        if let (Some(c), Some((_, z))) = (&truth, &zeros) {
             out.push_str(&format!(
                 "   (true: zero {:+7.3} °/s, scale {:+7.3} %)",
                 z[k] * d,

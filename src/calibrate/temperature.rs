@@ -208,7 +208,6 @@ pub fn fit(s: &Series) -> Result<Vec<TemperatureFit>> {
     }
     let block = |i: usize| ((sec.t_s[i] - sec.t_s[0]) / BLOCK_S) as usize % FOLDS;
     let all: Vec<usize> = (0..sec.t_s.len()).collect();
-    let names = ["ax", "ay", "az", "wx", "wy", "wz"];
     let mut fits = Vec::new();
     for (ch, y_all) in sec.zero_si.iter().enumerate() {
         let mut candidates = Vec::new();
@@ -251,7 +250,7 @@ pub fn fit(s: &Series) -> Result<Vec<TemperatureFit>> {
             bail!(
                 "{}: the temperature fit of {} is singular",
                 s.source,
-                names[ch]
+                crate::board::MOTION_CHANNELS[ch].name()
             );
         };
         let r = &y - &a * &x;
@@ -269,7 +268,7 @@ pub fn fit(s: &Series) -> Result<Vec<TemperatureFit>> {
         let uncompensated =
             (y_all.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / y_all.len() as f64).sqrt();
         fits.push(TemperatureFit {
-            channel: names[ch],
+            channel: crate::board::MOTION_CHANNELS[ch].name(),
             degree,
             coefficients_si,
             coefficients_sigma_si,

@@ -506,20 +506,7 @@ mod tests {
         };
         let accel: Vec<_> = (0..n).map(|_| v() * 0.01).collect();
         let gyro: Vec<_> = (0..n).map(|_| v() * 0.001).collect();
-        let s = crate::series::Series {
-            source: "test".into(),
-            rate_hz: 100.0,
-            t_s: (0..n).map(|i| i as f64 * 0.01).collect(),
-            accel_m_s2: accel,
-            gyro_rad_s: gyro,
-            temp_c: vec![f64::NAN; n],
-            board: None,
-            recorded_board: None,
-            sim_seed: None,
-            true_bias: Vec::new(),
-            missing_records: 0,
-            first_gap_t_s: None,
-        };
+        let s = crate::series::Series::from_motion("test", 100.0, accel, gyro);
         let settings = crate::allan::AllanSettings::default();
         let sizes = crate::allan::checks::cluster_sizes(&s, 0.01, None, &settings).unwrap();
         crate::allan::analyse(&s, 0.01, &sizes, settings).unwrap()
