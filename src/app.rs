@@ -173,6 +173,9 @@ pub fn nav_settings(nav: &NavArgs, board: &BoardDescription, seed_board: bool) -
                 ..f.noise.bias_figures()
             });
         }
+        if let Some([x, y, z]) = nav.lever_arm {
+            f.gps.lever_arm_body_m = nalgebra::Vector3::new(x, y, z);
+        }
         f.gps.non_holonomic = nav.nhc == OnOff::On;
         if nav.stance == OnOff::On {
             f.stance = Some(crate::nav::filter::stance::StanceSettings::default());

@@ -272,6 +272,11 @@ pub struct NavArgs {
     /// measured in the Null's rest window for any other source.
     #[arg(long, value_name = "GYRO,ACCEL", value_parser = parse_imu_noise)]
     pub imu_noise: Option<ImuNoise>,
+    /// Where the GPS antenna sits from the IMU, X,Y,Z in metres in the board's frame (x right,
+    /// y forward, z up), e.g. 0.30,0.14,0.18; default: the board file's `[mounting]
+    /// gps_antenna_body_m` for the seed's board, zero for any other source.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_lever_arm, allow_hyphen_values = true)]
+    pub lever_arm: Option<[f64; 3]>,
     /// The non-holonomic constraint of a wheeled vehicle (no sideways or vertical velocity in
     /// the body frame): for a board mounted in a car with its long axis forward.
     #[arg(long, value_enum, default_value_t = OnOff::Off)]
@@ -310,6 +315,32 @@ fn parse_imu_noise(s: &str) -> Result<ImuNoise, String> {
         gyro_deg_s_rt_hz: num(g, "the gyro noise (°/s/√Hz)", 10.0)?,
         accel_ug_rt_hz: num(a, "the accelerometer noise (µg/√Hz)", 1e5)?,
     })
+}
+
+/// The largest lever arm taken, m: an antenna further than this from its IMU is a typing
+/// error (a car's roof is 1–2 m from its IMU, a survey mast 5 m).
+const LEVER_ARM_MAX_M: f64 = 100.0;
+
+fn parse_lever_arm(s: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let [x, y, z] = parts[..] else {
+        return Err(format!(
+            "{s:?}: expected X,Y,Z in metres (x right, y forward, z up), e.g. 0.30,0.14,0.18"
+        ));
+    };
+    let num = |v: &str, axis: &str| -> Result<f64, String> {
+        let m: f64 = v
+            .parse()
+            .map_err(|_| format!("the lever arm's {axis} {v:?} is not a number"))?;
+        if m.is_finite() && m.abs() <= LEVER_ARM_MAX_M {
+            Ok(m)
+        } else {
+            Err(format!(
+                "the lever arm's {axis} {v} m must be within ±{LEVER_ARM_MAX_M} m"
+            ))
+        }
+    };
+    Ok([num(x, "x")?, num(y, "y")?, num(z, "z")?])
 }
 
 /// `--attitude`: the levelling's mechanisation (the navigation itself knows nothing of the
@@ -641,6 +672,7 @@ impl RunArgs {
                 filter: OnOff::On,
                 cockpit: CockpitMode::Filter,
                 imu_noise: None,
+                lever_arm: None,
                 nhc: OnOff::Off,
                 stance: OnOff::Off,
             },
@@ -788,6 +820,28 @@ mod tests {
 
     fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
         Cli::try_parse_from(std::iter::once("lowcost-ins").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn a_lever_arm_is_three_metres_within_reach() {
+        let arm = |v: &str| parse(&["import", "log.csv", "--lever-arm", v]);
+        let nav = |c: Cli| match c.command {
+            Some(Cmd::Import(i)) => i.nav.lever_arm,
+            _ => None,
+        };
+        assert_eq!(
+            nav(arm("-0.301,0.136,0.184").unwrap()),
+            Some([-0.301, 0.136, 0.184])
+        );
+        for (bad, why) in [
+            ("1,2", "expected X,Y,Z"),
+            ("1,2,x", "z \"x\" is not a number"),
+            ("0,101,0", "within ±100 m"),
+            ("0,0,NaN", "within ±100 m"),
+        ] {
+            let e = arm(bad).unwrap_err().to_string();
+            assert!(e.contains(why), "{bad}: {e}");
+        }
     }
 
     #[test]

@@ -1006,6 +1006,97 @@ fn the_gnss_ins_sim_logs_import_as_si_channels_without_ticks() {
     }
 }
 
+/// A log of angle and velocity increments (the layout of the GNSS/INS toolboxes' data sets,
+/// KF-GINS's among them) navigates exactly like the same log as rates: the Bosch log written
+/// both ways, imported, exported and compared row by row.
+#[test]
+fn a_log_of_increments_navigates_like_the_same_log_of_rates() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let rows_of = |name: &str| -> Vec<Vec<f64>> {
+        let text = String::from_utf8(read(&shared_log("bosch").join(name))).unwrap();
+        text.lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect()
+    };
+    let (time, gyro, accel) = (
+        rows_of("time.csv"),
+        rows_of("gyro-0.csv"),
+        rows_of("accel-0.csv"),
+    );
+    let mut rates = String::from("t,gx,gy,gz,ax,ay,az\n");
+    let mut increments = rates.clone();
+    for k in 0..time.len() {
+        let t = time[k][0];
+        let dt = if k == 0 { 0.01 } else { t - time[k - 1][0] };
+        let line = |g: f64, a: f64| {
+            let v: Vec<String> = (0..3)
+                .map(|i| format!("{:.12e}", gyro[k][i] * g))
+                .chain((0..3).map(|i| format!("{:.12e}", accel[k][i] * a)))
+                .collect();
+            format!("{t:.6},{}\n", v.join(","))
+        };
+        rates += &line(1.0, 1.0);
+        increments += &line(dt, dt);
+    }
+    std::fs::write(d.join("rates.csv"), rates).unwrap();
+    std::fs::write(d.join("increments.csv"), increments).unwrap();
+    let export = |log: &str, columns: &str| {
+        let csv = format!("{log}.export.csv");
+        let args = [
+            "import",
+            log,
+            "--columns",
+            columns,
+            "--save",
+            "x.rrd",
+            "--export",
+            &csv,
+        ];
+        let err = ok(run(&args, d), "import");
+        assert!(err.contains("imported 1000 samples"), "{log}: {err}");
+        export_rows(&d.join(csv))
+    };
+    let (header, by_rate) = export(
+        "rates.csv",
+        "time=1:s,gyro=2..4:deg/s,accel=5..7:m/s2,frame=frd,skip=1",
+    );
+    // rate=100 gives the first sample its interval (without it, it is skipped and counted).
+    let (_, by_increment) = export(
+        "increments.csv",
+        "time=1:s,rate=100,gyro=2..4:deg,accel=5..7:m/s,frame=frd,skip=1",
+    );
+    assert_eq!(by_rate.len(), by_increment.len());
+    for name in [
+        "filter_heading_deg",
+        "filter_bank_deg",
+        "filter_pitch_deg",
+        "heading_deg",
+        "filter_pos_e_m",
+    ] {
+        let c = header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("{name}"));
+        let worst = by_rate
+            .iter()
+            .zip(&by_increment)
+            .map(|(a, b)| (a[c] - b[c]).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-3,
+            "{name}: rates and increments differ by {worst}"
+        );
+    }
+    // The turn is in both (it is the same log): 357.4° of heading change.
+    let h = header
+        .iter()
+        .position(|c| c == "filter_heading_deg")
+        .unwrap();
+    assert!((by_increment.last().unwrap()[h] - 357.36).abs() < 0.3);
+}
+
 #[test]
 fn a_csv_log_with_bad_lines_imports_the_rest_and_counts_every_skip() {
     let dir = tempfile::tempdir().unwrap();

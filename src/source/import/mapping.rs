@@ -723,7 +723,7 @@ mod tests {
             e.contains("gyro=2..4:dps2") && e.contains("unknown gyro unit 'dps2'"),
             "{e}"
         );
-        assert!(e.contains("deg/s, rad/s or mdeg/s"), "{e}");
+        assert!(e.contains("deg/s, rad/s, mdeg/s, rad or deg"), "{e}");
         let e = error("time=1:fortnights,gyro=2..4,accel=5..7");
         assert!(
             e.contains("unknown time unit") && e.contains("s, ms, us or ns"),

@@ -78,16 +78,20 @@ pub struct Header {
 }
 
 /// A mapping with its columns found in one log: 0-based field indices and unit factors.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy)]
 struct Resolved {
     /// Field index and seconds per unit.
     time: Option<(usize, f64)>,
     gyro: [usize; 3],
-    /// rad/s per unit.
+    /// rad/s per unit (rad per unit for angle increments).
     gyro_scale: f64,
     accel: [usize; 3],
-    /// m/s² per unit.
+    /// m/s² per unit (m/s per unit for velocity increments).
     accel_scale: f64,
+    /// The gyro and accelerometer columns hold increments over each sample's interval
+    /// (`rad`, `deg`, `m/s`), divided by that interval to rates and specific forces.
+    gyro_per_sample: bool,
+    accel_per_sample: bool,
     /// Field indices, µT per unit.
     mag: Option<([usize; 3], f64)>,
     temp: Option<(usize, TempUnit)>,
@@ -171,6 +175,10 @@ pub struct LineDecoder {
     /// Optional column groups the log does not have.
     left_out: Vec<ColumnGroup>,
     spans: Vec<Range<usize>>,
+    /// Time of the last line whose time was read, s, and the last plausible interval, s:
+    /// for the intervals of increments.
+    increment_previous_t_s: Option<f64>,
+    increment_last_interval_s: Option<f64>,
 }
 
 impl LineDecoder {
@@ -193,6 +201,8 @@ impl LineDecoder {
             time_origin_decided: false,
             left_out: Vec::new(),
             spans: Vec::with_capacity(16),
+            increment_previous_t_s: None,
+            increment_last_interval_s: None,
         }
     }
 
@@ -437,6 +447,8 @@ impl LineDecoder {
             gyro_scale: gyro_unit.rad_s(),
             accel: fields::<3>(&accel, "accel")?,
             accel_scale: accel_unit.m_s2(),
+            gyro_per_sample: gyro_unit.per_sample(),
+            accel_per_sample: accel_unit.per_sample(),
             mag,
             temp,
             gps,
@@ -557,7 +569,7 @@ impl LineDecoder {
 
     fn decode_fields(&mut self, text: &str) -> Result<LineOutcome, (SkipKind, String)> {
         // Resolution succeeded before this is called.
-        let Some(r) = &self.resolved else {
+        let Some(r) = self.resolved else {
             return Err((SkipKind::Mapping, "the mapping is not resolved".into()));
         };
         let n = self.spans.len();
@@ -566,6 +578,27 @@ impl LineDecoder {
                 SkipKind::TooFewFields,
                 format!("{n} fields, the mapping needs {}", r.needed),
             ));
+        }
+
+        let mut origin = None;
+        let device_t_s = match r.time {
+            Some((i, seconds)) => {
+                let f = self.spans.get(i).map_or("", |s| &text[s.clone()]);
+                let (t, whole) = self.time_value(f, i, seconds)?;
+                origin = whole;
+                Some(t)
+            }
+            None => None,
+        };
+        let (mut gyro_scale, mut accel_scale) = (r.gyro_scale, r.accel_scale);
+        if r.gyro_per_sample || r.accel_per_sample {
+            let interval_s = self.increment_interval_s(device_t_s)?;
+            if r.gyro_per_sample {
+                gyro_scale /= interval_s;
+            }
+            if r.accel_per_sample {
+                accel_scale /= interval_s;
+            }
         }
         let field = |i: usize| self.spans.get(i).map_or("", |s| &text[s.clone()]);
         let number = |i: usize, role: &str| strict(field(i), i, role, self.decimal_comma);
@@ -576,19 +609,9 @@ impl LineDecoder {
                 number(ix[2], roles[2])? * scale,
             ))
         };
-
-        let mut origin = None;
-        let device_t_s = match r.time {
-            Some((i, seconds)) => {
-                let (t, whole) = self.time_value(field(i), i, seconds)?;
-                origin = whole;
-                Some(t)
-            }
-            None => None,
-        };
         let rot: &Rotation3<f64> = &self.map.ours_from_log;
-        let gyro_body_rad_s = rot * vector(&r.gyro, &GYRO, r.gyro_scale)?;
-        let accel_body_m_s2 = rot * vector(&r.accel, &ACCEL, r.accel_scale)?;
+        let gyro_body_rad_s = rot * vector(&r.gyro, &GYRO, gyro_scale)?;
+        let accel_body_m_s2 = rot * vector(&r.accel, &ACCEL, accel_scale)?;
         // A corrupted number can still parse (1e12 g): beyond any IMU's range it is one.
         for (v, limit, quantity, unit) in [
             (&accel_body_m_s2, MAX_ACCEL_M_S2, "acceleration", "m/s²"),
@@ -660,6 +683,45 @@ impl LineDecoder {
     /// Seconds of a time field, and the field's whole value if it is an integer (the origin
     /// candidate). Integers are subtracted as integers: 1403636579763555584 ns − the first
     /// stamp is exact, where an f64 of the stamp alone would be off by up to 128 ns.
+    /// The interval that ends at this sample, s, for columns of increments: since the last
+    /// line whose time was read (a line skipped for a bad value still ends its interval, so
+    /// only its own increment is lost). Where that is no plausible interval — time repeated or
+    /// going back, or more than ten of the last intervals ahead (a gap, or a corrupted time
+    /// that the timeline will refuse) — the last good interval stands in, so one bad time
+    /// costs one sample's scale, not every sample after it. Without any earlier time (or
+    /// without a time column) one period of the mapping's `rate=`; the first sample of a log
+    /// with neither has no interval and is skipped (counted as such).
+    fn increment_interval_s(&mut self, device_t_s: Option<f64>) -> Result<f64, (SkipKind, String)> {
+        let fallback = self
+            .increment_last_interval_s
+            .or(self.map.rate_hz.map(|hz| 1.0 / hz));
+        let no_interval = || {
+            (
+                SkipKind::NoInterval,
+                "the first sample of increments (rad, deg, m/s) has no interval before it; \
+                 rate=HZ gives one"
+                    .to_string(),
+            )
+        };
+        let Some(t) = device_t_s else {
+            return fallback.ok_or_else(no_interval);
+        };
+        let previous = self.increment_previous_t_s.replace(t);
+        let dt = previous.map(|p| t - p);
+        match (dt, fallback) {
+            (Some(dt), Some(last)) if dt > 0.0 && dt <= 10.0 * last => {
+                self.increment_last_interval_s = Some(dt);
+                Ok(dt)
+            }
+            (Some(dt), None) if dt > 0.0 => {
+                self.increment_last_interval_s = Some(dt);
+                Ok(dt)
+            }
+            (_, Some(last)) => Ok(last),
+            (_, None) => Err(no_interval()),
+        }
+    }
+
     fn time_value(
         &self,
         f: &str,
@@ -829,6 +891,39 @@ mod tests {
         assert_eq!(v.mag_body_ut, Some(Vector3::new(0.0, 50.0, 0.0)));
         assert!((v.temp_c.unwrap() - 27.0).abs() < 1e-9);
         assert_eq!(v.position, None);
+    }
+
+    /// Angle and velocity increments (KF-GINS's IMU files: time, Δθ in rad, Δv in m/s, FRD)
+    /// become rates and specific forces over each sample's interval.
+    #[test]
+    fn increments_are_divided_by_their_interval() {
+        let map = "time=1:s,gyro=2..4:rad,accel=5..7:m/s,frame=frd,skip=0";
+        let mut d = decoder(map);
+        let (kind, why) = skip_of_kind(d.decode("456300.000,0,0,0,0,0,-0.049033"));
+        assert_eq!(
+            kind,
+            SkipKind::NoInterval,
+            "the first has no interval: {why}"
+        );
+        assert!(why.contains("rate=HZ"), "{why}");
+        // 5 ms later: 0.001 rad about the log's x (forward) is 0.2 rad/s about our y; −g·5 ms
+        // on the log's z (down) is +g on our z (up).
+        let (_, v) = sample(d.decode("456300.005,0.001,0,0,0,0,-0.049033"));
+        assert!((v.gyro_body_rad_s - Vector3::new(0.0, 0.2, 0.0)).norm() < 1e-6);
+        assert!((v.accel_body_m_s2 - Vector3::new(0.0, 0.0, 9.8066)).norm() < 1e-6);
+        // A corrupted time far ahead costs its own line's interval (the last good one stands
+        // in), not those after it.
+        let (_, v) = sample(d.decode("999999.0,0.001,0,0,0,0,0"));
+        assert!((v.gyro_body_rad_s.y - 0.2).abs() < 1e-6);
+        let (_, v) = sample(d.decode("456300.010,0.002,0,0,0,0,0"));
+        assert!((v.gyro_body_rad_s.y - 0.4).abs() < 1e-6);
+        let (_, v) = sample(d.decode("456300.015,0.001,0,0,0,0,0"));
+        assert!((v.gyro_body_rad_s.y - 0.2).abs() < 1e-6);
+        // With the rate given, the first sample has its period; degrees are increments too.
+        let mut d = decoder("rate=100,gyro=1..3:deg,accel=4..6:m/s2,skip=0");
+        let (_, v) = sample(d.decode("0.5,0,0,0,0,9.8"));
+        assert!((v.gyro_body_rad_s.x - 50f64.to_radians()).abs() < 1e-12);
+        assert_eq!(v.accel_body_m_s2.z, 9.8, "m/s2 stays a specific force");
     }
 
     #[test]

@@ -24,10 +24,13 @@ pub enum SkipKind {
     TimeOutOfLine,
     /// A reading beyond any IMU's range (a corrupted number that still parses).
     BeyondRange,
+    /// Increments (angle, velocity) with no interval to divide by: the first sample of a log
+    /// without `rate=`.
+    NoInterval,
 }
 
 impl SkipKind {
-    pub const ALL: [SkipKind; 9] = [
+    pub const ALL: [SkipKind; 10] = [
         SkipKind::TooFewFields,
         SkipKind::EmptyField,
         SkipKind::NotANumber,
@@ -37,6 +40,7 @@ impl SkipKind {
         SkipKind::TimeRepeated,
         SkipKind::TimeOutOfLine,
         SkipKind::BeyondRange,
+        SkipKind::NoInterval,
     ];
 
     /// How the summary names it ("3 not a number").
@@ -51,6 +55,7 @@ impl SkipKind {
             SkipKind::TimeRepeated => "time repeated",
             SkipKind::TimeOutOfLine => "time out of line",
             SkipKind::BeyondRange => "beyond any IMU's range",
+            SkipKind::NoInterval => "increment without an interval",
         }
     }
 

@@ -104,27 +104,46 @@ pub enum GyroUnit {
     RadPerS,
     /// Millidegrees per second (what many MEMS gyros' registers scale to).
     MilliDegPerS,
+    /// Angle increments: the turn over the interval that ends at the sample, rad (the output
+    /// of navigation-grade IMUs and of the GNSS/INS toolboxes' data sets, e.g. KF-GINS).
+    Rad,
+    /// Angle increments in degrees.
+    Deg,
 }
 
 impl GyroUnit {
-    /// rad/s per unit.
+    /// rad/s per unit — for an increment unit, rad per unit (the reader divides by the
+    /// sample's interval, see [`GyroUnit::per_sample`]).
     pub fn rad_s(self) -> f64 {
         match self {
-            GyroUnit::DegPerS => 1f64.to_radians(),
-            GyroUnit::RadPerS => 1.0,
+            GyroUnit::DegPerS | GyroUnit::Deg => 1f64.to_radians(),
+            GyroUnit::RadPerS | GyroUnit::Rad => 1.0,
             GyroUnit::MilliDegPerS => 1e-3f64.to_radians(),
         }
+    }
+
+    /// The values are increments over each sample's interval, not rates.
+    pub fn per_sample(self) -> bool {
+        matches!(self, GyroUnit::Rad | GyroUnit::Deg)
     }
 }
 
 impl Unit for GyroUnit {
     const QUANTITY: &'static str = "gyro";
-    const ALL: &'static [Self] = &[GyroUnit::DegPerS, GyroUnit::RadPerS, GyroUnit::MilliDegPerS];
+    const ALL: &'static [Self] = &[
+        GyroUnit::DegPerS,
+        GyroUnit::RadPerS,
+        GyroUnit::MilliDegPerS,
+        GyroUnit::Rad,
+        GyroUnit::Deg,
+    ];
     fn name(self) -> &'static str {
         match self {
             GyroUnit::DegPerS => "deg/s",
             GyroUnit::RadPerS => "rad/s",
             GyroUnit::MilliDegPerS => "mdeg/s",
+            GyroUnit::Rad => "rad",
+            GyroUnit::Deg => "deg",
         }
     }
     fn aliases(self) -> &'static [&'static str] {
@@ -132,6 +151,8 @@ impl Unit for GyroUnit {
             GyroUnit::DegPerS => &["dps", "°/s", "deg s^-1", "deg/sec", "degree/s", "degrees/s"],
             GyroUnit::RadPerS => &["rad s^-1", "rad/sec", "rps"],
             GyroUnit::MilliDegPerS => &["mdps", "mdeg s^-1"],
+            GyroUnit::Rad => &["rad/sample"],
+            GyroUnit::Deg => &["deg/sample", "°"],
         }
     }
 }
@@ -143,27 +164,41 @@ pub enum AccelUnit {
     G,
     MPerS2,
     MilliG,
+    /// Velocity increments: the specific force integrated over the interval that ends at the
+    /// sample, m/s.
+    MPerS,
 }
 
 impl AccelUnit {
-    /// m/s² per unit.
+    /// m/s² per unit — for an increment unit, m/s per unit (divided by the interval).
     pub fn m_s2(self) -> f64 {
         match self {
             AccelUnit::G => STANDARD_GRAVITY_M_S2,
-            AccelUnit::MPerS2 => 1.0,
+            AccelUnit::MPerS2 | AccelUnit::MPerS => 1.0,
             AccelUnit::MilliG => 1e-3 * STANDARD_GRAVITY_M_S2,
         }
+    }
+
+    /// The values are increments over each sample's interval, not specific forces.
+    pub fn per_sample(self) -> bool {
+        self == AccelUnit::MPerS
     }
 }
 
 impl Unit for AccelUnit {
     const QUANTITY: &'static str = "accel";
-    const ALL: &'static [Self] = &[AccelUnit::G, AccelUnit::MPerS2, AccelUnit::MilliG];
+    const ALL: &'static [Self] = &[
+        AccelUnit::G,
+        AccelUnit::MPerS2,
+        AccelUnit::MilliG,
+        AccelUnit::MPerS,
+    ];
     fn name(self) -> &'static str {
         match self {
             AccelUnit::G => "g",
             AccelUnit::MPerS2 => "m/s2",
             AccelUnit::MilliG => "mg",
+            AccelUnit::MPerS => "m/s",
         }
     }
     fn aliases(self) -> &'static [&'static str] {
@@ -171,6 +206,7 @@ impl Unit for AccelUnit {
             AccelUnit::G => &["gee"],
             AccelUnit::MPerS2 => &["m/s^2", "m/s²", "m s^-2", "mps2", "m/sec^2", "m/s/s"],
             AccelUnit::MilliG => &["milli-g"],
+            AccelUnit::MPerS => &["m s^-1", "m/sample"],
         }
     }
 }
@@ -342,6 +378,9 @@ mod tests {
         assert_eq!(MagUnit::Gauss.micro_tesla(), 100.0);
         assert!((GyroUnit::DegPerS.rad_s() * 180.0 - std::f64::consts::PI).abs() < 1e-15);
         assert!((TempUnit::Fahrenheit.to_celsius(212.0) - 100.0).abs() < 1e-12);
-        assert_eq!(GyroUnit::expected(), "deg/s, rad/s or mdeg/s");
+        assert_eq!(GyroUnit::expected(), "deg/s, rad/s, mdeg/s, rad or deg");
+        assert!(GyroUnit::Rad.per_sample() && !GyroUnit::RadPerS.per_sample());
+        assert!(AccelUnit::parse("m/s").unwrap().per_sample());
+        assert!(!AccelUnit::parse("m/s2").unwrap().per_sample());
     }
 }
