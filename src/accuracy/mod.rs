@@ -254,6 +254,29 @@ pub fn nees_bounds(n: usize, dim: usize) -> (f64, f64) {
     )
 }
 
+/// The 95 % range of a count of successes in `n` independent trials of probability `p`: the
+/// binomial's 2.5 % and 97.5 % quantiles (the smallest k whose cumulative probability reaches
+/// each), from its exact distribution in logs (no underflow for thousands of trials).
+pub fn binomial_range_95(n: usize, p: f64) -> (usize, usize) {
+    let (lp, lq) = (p.ln(), (1.0 - p).ln());
+    let mut ln_choose = 0.0; // ln C(n, k), built up k by k
+    let mut cdf = 0.0;
+    let mut lo = None;
+    for k in 0..=n {
+        if k > 0 {
+            ln_choose += ((n - k + 1) as f64).ln() - (k as f64).ln();
+        }
+        cdf += (ln_choose + k as f64 * lp + (n - k) as f64 * lq).exp();
+        if lo.is_none() && cdf >= 0.025 {
+            lo = Some(k);
+        }
+        if cdf >= 0.975 - 1e-12 {
+            return (lo.unwrap_or(k), k);
+        }
+    }
+    (lo.unwrap_or(n), n)
+}
+
 /// The median (the mean of the middle two for an even count; NaN when empty).
 pub(crate) fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -510,10 +533,21 @@ fn attitude_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         .iter()
         .map(|r| r.gyro_bias_sigmas.iter().filter(|&&s| s <= 2.0).count())
         .sum();
+    // A Gaussian error lies within 2σ 95.45 % of the time, so even a filter whose σ tells the
+    // truth has some axes outside: the verdict is whether the count is one a binomial of that
+    // probability gives 95 % of the time.
+    let axes = 3 * n;
+    let (lo, hi) = binomial_range_95(axes, 0.9545);
     outln!(
-        "  gyro bias within 2σ of the truth at 30 s: {within} of {} axes ({:.0} %; a Gaussian error is within 2σ 95 % of the time)",
-        3 * n,
-        100.0 * within as f64 / (3 * n) as f64
+        "  gyro bias within 2σ of the truth at 30 s: {within} of {axes} axes ({:.0} %; a Gaussian error is within 2σ 95.4 % of the time, so {lo}–{hi} of {axes}): {}",
+        100.0 * within as f64 / axes as f64,
+        if (lo..=hi).contains(&within) {
+            "meets"
+        } else if within > hi {
+            "cautious"
+        } else {
+            "MISSES"
+        }
     )?;
     outln!(
         "\ndynamic, tilt RMS from Initialize to the end    filter              levelling    seed      target"
@@ -576,6 +610,15 @@ mod tests {
         let r = run(&seed_board(), "loop", 1).unwrap();
         assert!(r.tilt_rms_deg[1].is_finite());
         assert!(r.tilt_rms_deg[1] < 3.0, "{:?}", r.tilt_rms_deg);
+    }
+
+    #[test]
+    fn the_binomial_range_is_the_exact_quantiles() {
+        // scipy.stats.binom.ppf(0.025 and 0.975, n, p).
+        assert_eq!(binomial_range_95(60, 0.95), (53, 60));
+        assert_eq!(binomial_range_95(20, 0.5), (6, 14));
+        assert_eq!(binomial_range_95(3000, 0.95), (2826, 2873));
+        assert_eq!(binomial_range_95(3, 0.95), (2, 3));
     }
 
     #[test]
