@@ -12,12 +12,25 @@ pub struct NavRecord {
     pub truth: Option<Truth>,
 }
 
-/// How loud an event is in the log.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// How loud an event is in the log. Recordings store it: the lowercase name in the ASCII form,
+/// the discriminant in the binary one (`recording::names`; neither may change).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    strum::IntoStaticStr,
+    strum::EnumString,
+    strum::FromRepr,
+    strum::VariantArray,
+)]
+#[strum(serialize_all = "lowercase")]
+#[repr(u8)]
 pub enum EventLevel {
-    Info,
-    Warn,
-    Error,
+    Info = 0,
+    Warn = 1,
+    Error = 2,
 }
 
 impl EventLevel {

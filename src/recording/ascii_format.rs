@@ -16,10 +16,13 @@
 //! that start with `S ` load straight into numpy after their tag is cut off.
 
 use super::header::{ReadingKind, RecordingHeader};
+use super::names::{
+    command_from_name, command_name, command_names, level_from_name, level_name, level_names,
+    one_of,
+};
 use super::text::{escape_into, push_f64, show_text, unescape};
 use crate::board::CHANNEL_COUNT;
-use crate::output::EventLevel;
-use crate::sample::{Command, GpsFix, RawSample, Reading, SiSample, SourceItem, Truth};
+use crate::sample::{GpsFix, RawSample, Reading, SiSample, SourceItem, Truth};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use std::fmt::Write;
 
@@ -54,39 +57,6 @@ pub(super) fn header_lines(header: &RecordingHeader) -> String {
     out.push_str("# C t_s command | G t_s east_m north_m up_m accuracy_m satellites n_nmea\n");
     out.push_str("# M nmea_sentence (n_nmea lines after G) | N t_s info|warn|error text\n");
     out
-}
-
-fn command_name(c: Command) -> &'static str {
-    match c {
-        Command::NullStart => "NullStart",
-        Command::NullStop => "NullStop",
-        Command::Initialize => "Initialize",
-        Command::Feedback(true) => "Feedback on",
-        Command::Feedback(false) => "Feedback off",
-        Command::FeedbackToggle => "FeedbackToggle",
-        Command::NullToggle => "NullToggle",
-    }
-}
-
-fn command_from_name(s: &str) -> Option<Command> {
-    Some(match s {
-        "NullStart" => Command::NullStart,
-        "NullStop" => Command::NullStop,
-        "Initialize" => Command::Initialize,
-        "Feedback on" => Command::Feedback(true),
-        "Feedback off" => Command::Feedback(false),
-        "FeedbackToggle" => Command::FeedbackToggle,
-        "NullToggle" => Command::NullToggle,
-        _ => return None,
-    })
-}
-
-fn level_name(l: EventLevel) -> &'static str {
-    match l {
-        EventLevel::Info => "info",
-        EventLevel::Warn => "warn",
-        EventLevel::Error => "error",
-    }
 }
 
 fn push_vec3(out: &mut String, v: &Vector3<f64>) {
@@ -253,9 +223,9 @@ pub(super) fn parse_line(line: &str, kind: ReadingKind) -> Result<Line, String> 
             let t_s = Fields::new(t).f64()?;
             let command = command_from_name(name).ok_or_else(|| {
                 format!(
-                    "unknown command '{}' (NullStart, NullStop, Initialize, Feedback on, \
-                     Feedback off, FeedbackToggle or NullToggle)",
-                    show_text(name, 30)
+                    "unknown command '{}' ({})",
+                    show_text(name, 30),
+                    one_of(&command_names())
                 )
             })?;
             Ok(Line::Item(SourceItem::Command { t_s, command }))
@@ -306,17 +276,14 @@ pub(super) fn parse_line(line: &str, kind: ReadingKind) -> Result<Line, String> 
         "N" => {
             let mut parts = rest.splitn(3, ' ');
             let t_s = Fields::new(parts.next().unwrap_or("")).f64()?;
-            let level = match parts.next().unwrap_or("") {
-                "info" => EventLevel::Info,
-                "warn" => EventLevel::Warn,
-                "error" => EventLevel::Error,
-                other => {
-                    return Err(format!(
-                        "note level '{}' (field 3): info, warn or error",
-                        show_text(other, 20)
-                    ));
-                }
-            };
+            let name = parts.next().unwrap_or("");
+            let level = level_from_name(name).ok_or_else(|| {
+                format!(
+                    "note level '{}' (field 3): {}",
+                    show_text(name, 20),
+                    one_of(&level_names())
+                )
+            })?;
             let text = unescape(parts.next().unwrap_or(""))?;
             Ok(Line::Item(SourceItem::Note { t_s, level, text }))
         }

@@ -8,10 +8,10 @@
 //! rule is block-local so that every block decodes on its own after a damaged one.
 
 use super::header::ReadingKind;
+use super::names::{command_code, command_from_code, level_code, level_from_code};
 use super::text::canonical;
 use crate::board::CHANNEL_COUNT;
-use crate::output::EventLevel;
-use crate::sample::{Command, GpsFix, RawSample, Reading, SiSample, SourceItem, Truth};
+use crate::sample::{GpsFix, RawSample, Reading, SiSample, SourceItem, Truth};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// First bytes of a binary recording.
@@ -80,48 +80,6 @@ fn put_vec3(out: &mut Vec<u8>, v: &Vector3<f64>) {
     for x in v.iter() {
         put_f64(out, *x);
     }
-}
-
-fn command_code(c: Command) -> u8 {
-    match c {
-        Command::NullStart => 0,
-        Command::NullStop => 1,
-        Command::Initialize => 2,
-        Command::Feedback(true) => 3,
-        Command::Feedback(false) => 4,
-        Command::FeedbackToggle => 5,
-        Command::NullToggle => 6,
-    }
-}
-
-fn command_from_code(code: u8) -> Option<Command> {
-    Some(match code {
-        0 => Command::NullStart,
-        1 => Command::NullStop,
-        2 => Command::Initialize,
-        3 => Command::Feedback(true),
-        4 => Command::Feedback(false),
-        5 => Command::FeedbackToggle,
-        6 => Command::NullToggle,
-        _ => return None,
-    })
-}
-
-pub(super) fn level_code(l: EventLevel) -> u8 {
-    match l {
-        EventLevel::Info => 0,
-        EventLevel::Warn => 1,
-        EventLevel::Error => 2,
-    }
-}
-
-fn level_from_code(code: u8) -> Option<EventLevel> {
-    Some(match code {
-        0 => EventLevel::Info,
-        1 => EventLevel::Warn,
-        2 => EventLevel::Error,
-        _ => return None,
-    })
 }
 
 /// Append one record. The item has been checked against the header (`validate::check_item`);

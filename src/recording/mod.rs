@@ -24,6 +24,7 @@ mod binary_format;
 mod binary_read;
 mod convert;
 mod header;
+mod names;
 mod reader;
 mod source;
 mod tee;

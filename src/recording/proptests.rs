@@ -11,6 +11,7 @@ use crate::sample::{Command, GpsFix, RawSample, Reading, SiSample, SourceItem, T
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 use proptest::test_runner::Config;
+use strum::VariantArray;
 
 /// Generated material, drawn from as the items are built. Proptest's own composite
 /// strategies keep a shrink tree per value, which for thousands of recordings of dozens of
@@ -123,15 +124,10 @@ fn items_from(w: &mut Words<'_>, header: &RecordingHeader, count: usize) -> Vec<
         .map(|_| match w.below(13) {
             0 => SourceItem::Command {
                 t_s: w.finite(),
-                command: [
-                    Command::NullStart,
-                    Command::NullStop,
-                    Command::Initialize,
-                    Command::Feedback(true),
-                    Command::Feedback(false),
-                    Command::FeedbackToggle,
-                    Command::NullToggle,
-                ][w.below(7) as usize],
+                command: {
+                    let all: Vec<Command> = super::names::all_commands().collect();
+                    all[w.below(all.len() as u64) as usize]
+                },
             },
             1 => SourceItem::Gps(Box::new(GpsFix {
                 t_s: w.finite(),
@@ -143,7 +139,7 @@ fn items_from(w: &mut Words<'_>, header: &RecordingHeader, count: usize) -> Vec<
             })),
             2 => SourceItem::Note {
                 t_s: w.finite(),
-                level: [EventLevel::Info, EventLevel::Warn, EventLevel::Error][w.below(3) as usize],
+                level: EventLevel::VARIANTS[w.below(EventLevel::VARIANTS.len() as u64) as usize],
                 text: w.text(),
             },
             _ => {

@@ -240,16 +240,10 @@ fn awkward_ticks_items() -> Vec<SourceItem> {
         ticks_sample(u64::MAX, 0.5, [9; 7]),
         ticks_sample(0, 0.75, [10; 7]),
     ];
-    for (i, command) in [
-        Command::NullStop,
-        Command::Initialize,
-        Command::Feedback(true),
-        Command::Feedback(false),
-        Command::FeedbackToggle,
-        Command::NullToggle,
-    ]
-    .into_iter()
-    .enumerate()
+    // Every other command (NullStart is above).
+    for (i, command) in super::names::all_commands()
+        .filter(|c| *c != Command::NullStart)
+        .enumerate()
     {
         items.push(SourceItem::Command {
             t_s: 1.0 + i as f64,
