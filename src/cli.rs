@@ -227,18 +227,6 @@ pub struct SimArgs {
 }
 
 impl SimArgs {
-    /// Whether any simulator option differs from its default (one given with its default
-    /// value cannot be told apart, and changes nothing).
-    pub fn any_given(&self) -> bool {
-        self.scenario != DEFAULT_SCENARIO
-            || self.rate != DEFAULT_RATE_HZ
-            || self.duration.is_some()
-            || self.board.is_some()
-            || self.seed != DEFAULT_SEED
-    }
-}
-
-impl SimArgs {
     /// The files the simulator reads (a `--board` file, a scenario file), each with the name
     /// the user gave it by: outputs must not overwrite them.
     pub fn input_files(&self) -> Vec<(&'static str, &std::path::Path)> {
@@ -454,8 +442,9 @@ pub struct ImportArgs {
 }
 
 /// What an offline analysis (`allan`, `calibrate`) reads, whole: a raw recording or another
-/// IMU's log, else the simulated board.
+/// IMU's log, else the simulated board — one of the two, which clap's group asks for.
 #[derive(Debug, Clone, Args)]
+#[command(group(clap::ArgGroup::new("series_input").args(["file", "scenario"]).required(true)))]
 pub struct SeriesArgs {
     /// A raw recording (from `record`), or another IMU's log (with --preset or --columns).
     #[arg(value_name = "FILE")]
@@ -514,20 +503,31 @@ pub struct SerialArgs {
     pub out: OutputArgs,
 }
 
+/// `record`: the simulator, or with `--serial` a serial IMU. Each source's options are refused
+/// with the other (they would be read and then ignored): the layout, baud rate and length of a
+/// serial recording require `--serial`, the simulator's options conflict with it.
 #[derive(Debug, Clone, Args)]
+#[command(group(
+    clap::ArgGroup::new("serial_options")
+        .args(["preset", "columns", "baud", "seconds"])
+        .multiple(true)
+        .requires("serial")
+))]
 pub struct RecordArgs {
     /// The recording to write: binary (.lcr) or ASCII (.lca or .txt).
     #[arg(value_name = "FILE")]
     pub out: PathBuf,
-    /// Record a serial IMU on this port instead of the simulator.
-    #[arg(long, value_name = "PORT")]
+    /// Record a serial IMU on this port instead of the simulator (with --preset/--columns,
+    /// --baud and --seconds; the simulator's options do not apply).
+    #[arg(long, value_name = "PORT", conflicts_with_all = ["scenario", "rate", "duration", "board", "seed"])]
     pub serial: Option<String>,
     #[command(flatten)]
     pub layout: LayoutArgs,
     /// Baud rate of the serial port (default 115200).
     #[arg(long, value_parser = clap::value_parser!(u32).range(BAUD_RANGE))]
     pub baud: Option<u32>,
-    /// Stop a serial recording after this many seconds (default: until Ctrl-C or the device goes).
+    /// Stop a serial recording after this many seconds (default: until Ctrl-C or the device
+    /// goes; the simulator's length is --duration).
     #[arg(long, value_parser = parse_duration_s, allow_negative_numbers = true)]
     pub seconds: Option<f64>,
     #[command(flatten)]

@@ -256,25 +256,9 @@ pub(crate) fn recording_board(
 /// Write a source to a raw recording without navigating: the simulator (as the main job
 /// would run it) or a serial IMU, until the data ends, `--seconds` pass, or Ctrl-C.
 pub fn record(args: &RecordArgs, shutdown: &Shutdown) -> Result<()> {
-    // The simulator's options would be read and then ignored: say so instead.
-    if args.serial.is_some() && args.sim.any_given() {
-        bail!(
-            "--scenario, --rate, --duration, --board and --seed are the simulator's; a --serial \
-             recording takes --preset/--columns, --baud and --seconds"
-        );
-    }
+    // Which options go with which source, clap checks (`RecordArgs`'s group and conflicts).
     if args.serial.is_some() {
         recording::check_live_target(&args.out)?;
-    }
-    if args.serial.is_none()
-        && (args.layout.preset.is_some()
-            || args.layout.columns.is_some()
-            || args.baud.is_some()
-            || args.seconds.is_some())
-    {
-        bail!(
-            "--preset, --columns, --baud and --seconds are for --serial PORT; the simulator's length is --duration"
-        );
     }
     let mut inputs = args.sim.input_files();
     if let Some(port) = &args.serial {

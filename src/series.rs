@@ -230,6 +230,8 @@ impl Series {
         match (&args.file, &args.scenario) {
             (Some(path), _) => Self::load_file(path, args),
             (None, Some(scenario)) => Self::simulate(args, scenario, truth),
+            // The command line asks for one (`SeriesArgs`'s group); arguments built in code
+            // may still name neither.
             (None, None) => bail!(
                 "say what to analyse: a raw recording or another IMU's log (FILE, with \
                  --preset/--columns for a log), or the simulator (--scenario NAME)"

@@ -356,7 +356,10 @@ fn data_that_cannot_determine_a_fit_is_refused_with_the_reason() {
     );
     // Nothing to read.
     let (ok, _, err) = run(&["calibrate", "accel"]);
-    assert!(!ok && err.contains("say what to analyse"), "{err}");
+    assert!(
+        !ok && err.contains("required arguments were not provided: <FILE|--scenario"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -489,7 +489,7 @@ fn bad_arguments_fail_in_one_line_without_writing_anything() {
         (&["import", "nothere.csv"], "nothere.csv: no such file"),
         (
             &["record", "r.lcr", "--preset", "xio"],
-            "are for --serial PORT",
+            "required arguments were not provided: --serial <PORT>",
         ),
         (
             &[
@@ -500,7 +500,7 @@ fn bad_arguments_fail_in_one_line_without_writing_anything() {
                 "--scenario",
                 "loop",
             ],
-            "are the simulator's",
+            "the argument '--serial <PORT>' cannot be used with '--scenario",
         ),
         (&["--duration", "1e300"], "1e300 s: a duration must be"),
         (
