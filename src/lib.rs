@@ -43,4 +43,5 @@ pub mod series;
 pub mod soak;
 pub mod source;
 pub mod toml_file;
+pub mod usage;
 pub mod viz;

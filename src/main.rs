@@ -18,32 +18,21 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        Err(e) if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) => {
+        // Help asked for, or given because a subcommand is missing (`calibrate`): the help,
+        // with clap's exit code (2 for the missing subcommand, a usage error).
+        Err(e)
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) =>
+        {
             e.exit()
         }
         Err(e) => {
-            // clap's first line says what and why (plus the possible values, where there are
-            // some); the usage block after it is noise here. One line, then the exit code.
-            let text = e.render().to_string();
-            let mut lines = text.lines().filter(|l| !l.trim().is_empty()).peekable();
-            let mut first = lines
-                .next()
-                .unwrap_or("invalid arguments")
-                .trim_start_matches("error: ")
-                .to_string();
-            // "the following required arguments were not provided:" names them on the lines
-            // after it, indented.
-            if first.ends_with(':') {
-                while let Some(l) = lines.next_if(|l| l.starts_with("  ")) {
-                    first.push(' ');
-                    first.push_str(l.trim());
-                }
-            }
-            let values = lines.find(|l| l.contains("possible values")).map(str::trim);
-            eprintln!(
-                "lowcost-ins: {first}{}",
-                values.map(|v| format!(" {v}")).unwrap_or_default()
-            );
+            // One line (what, why, the possible values), then the usage error's exit code.
+            eprintln!("lowcost-ins: {}", lowcost_ins::usage::one_line(&e));
             return ExitCode::from(2);
         }
     };
