@@ -21,12 +21,11 @@
 use super::adc::Adc;
 use super::channel::{BoardSpec, CHANNEL_COUNT, CHANNELS, Channel, ChannelSpec};
 use crate::consts::STANDARD_GRAVITY_M_S2;
-use crate::toml_file::{TablePlace, header_offset, key_location};
+use crate::toml_file::TomlFile;
 use anyhow::{Result, anyhow, bail};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
-use toml::Spanned;
 
 /// The seed's board, as shipped.
 pub const SEED_BOARD_TOML: &str = include_str!("../../assets/board.toml");
@@ -314,8 +313,8 @@ struct File {
     board: FileBoard,
     #[serde(default)]
     mounting: FileMounting,
-    channel: Vec<Spanned<FileChannel>>,
-    part: BTreeMap<String, Spanned<FilePart>>,
+    channel: Vec<FileChannel>,
+    part: BTreeMap<String, FilePart>,
     /// The unit's calibration, after the marker line `calibrate` writes.
     #[serde(default)]
     calibration: Option<super::calibration::FileCalibration>,
@@ -348,10 +347,12 @@ impl BoardDescription {
 
     /// Parse a description; `name` is used in error messages.
     pub fn parse(text: &str, name: &str) -> Result<Self> {
-        let file: File = crate::toml_file::parse(text, name)?;
+        let doc = TomlFile::parse(text, name)?;
+        let file: File = doc.deserialize()?;
         let b = &file.board;
         // A refused value is reported at its own line (the key inside its table).
-        let board_at = |key: &str| key_location(text, name, header_offset(text, "[board]"), key);
+        let board = doc.table(&["board"], "");
+        let board_at = |key: &str| board.key_line(key);
         let converter = converter(b, &board_at)?;
         if file.channel.len() != CHANNEL_COUNT {
             bail!(
@@ -360,10 +361,8 @@ impl BoardDescription {
             );
         }
         let mut parts = BTreeMap::new();
-        for (part_name, entry) in &file.part {
-            let p = entry.get_ref();
-            let place =
-                TablePlace::new(text, name, entry.span().start, format!("part {part_name}"));
+        for (part_name, p) in &file.part {
+            let place = doc.table(&["part", part_name], format!("part {part_name}"));
             let here = |key: &str| place.key(key);
             let si = p.kind.si_per_unit();
             if !(p.noise_density >= 0.0 && p.zero_offset_max >= 0.0) {
@@ -491,19 +490,14 @@ impl BoardDescription {
             );
         }
         let mut channels = Vec::with_capacity(CHANNEL_COUNT);
-        for (entry, expected) in file.channel.iter().zip(CHANNELS) {
-            let c = entry.get_ref();
-            let place = TablePlace::new(
-                text,
-                name,
-                entry.span().start,
-                format!("channel '{}'", c.name),
-            );
+        let channel_tables = doc.array_tables("channel");
+        for ((c, table), expected) in file.channel.iter().zip(channel_tables).zip(CHANNELS) {
+            let place = doc.value_place(table, format!("channel '{}'", c.name));
             let here = |key: &str| place.key(key);
             if c.name != expected.name() {
                 bail!(
                     "{}: channel '{}' where the record has '{}' (order: ax, ay, az, wx, wy, wz, T)",
-                    key_location(text, name, entry.span().start, "name"),
+                    place.key_line("name"),
                     c.name,
                     expected.name()
                 );
@@ -602,6 +596,7 @@ impl BoardDescription {
             Some(c) => c.into_calibration(text, name)?,
             None => Default::default(),
         };
+        let mounting = doc.table(&["mounting"], "");
         Ok(Self {
             name: b.name.clone(),
             spec: BoardSpec {
@@ -616,12 +611,7 @@ impl BoardDescription {
                 if !(0.0..=10.0).contains(&m) {
                     bail!(
                         "{}: [mounting] board_misalignment_deg must be in [0, 10]",
-                        key_location(
-                            text,
-                            name,
-                            header_offset(text, "[mounting]"),
-                            "board_misalignment_deg"
-                        )
+                        mounting.key_line("board_misalignment_deg")
                     );
                 }
                 m.to_radians()
@@ -632,12 +622,7 @@ impl BoardDescription {
                 if !a.iter().all(|v| v.is_finite() && v.abs() <= 50.0) {
                     bail!(
                         "{}: [mounting] gps_antenna_body_m must be three distances within ±50 m",
-                        key_location(
-                            text,
-                            name,
-                            header_offset(text, "[mounting]"),
-                            "gps_antenna_body_m"
-                        )
+                        mounting.key_line("gps_antenna_body_m")
                     );
                 }
                 nalgebra::Vector3::from(a)

@@ -19,8 +19,9 @@ pub struct Pose {
     pub position_world_m: Vector3<f64>,
 }
 
-/// Which Euler angle a swing moves.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Which Euler angle a swing moves (a scenario file's `axis`, by its lowercase name).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum SwingAxis {
     Bank,
     Pitch,

@@ -10,11 +10,10 @@ use super::gps::GpsSettings;
 use super::scenario::{Motion, SCENARIO_NAMES, Scenario, Segment, SwingAxis};
 use super::thermal::ThermalEnvironment;
 use crate::sample::Command;
-use crate::toml_file::TablePlace;
+use crate::toml_file::{TablePlace, TomlFile};
 use anyhow::{Result, anyhow, bail};
 use serde::Deserialize;
 use std::path::Path;
-use toml::Spanned;
 
 const BUILTIN: [(&str, &str); 13] = [
     ("demo", include_str!("../../../assets/scenarios/demo.toml")),
@@ -76,10 +75,10 @@ struct File {
     #[serde(default)]
     description: String,
     /// The built-in board the scenario is made for (`--board` overrides it).
-    board: Option<Spanned<String>>,
-    environment: Option<Spanned<FileEnvironment>>,
-    gps: Option<Spanned<FileGps>>,
-    segment: Vec<Spanned<FileSegment>>,
+    board: Option<String>,
+    environment: Option<FileEnvironment>,
+    gps: Option<FileGps>,
+    segment: Vec<FileSegment>,
 }
 
 #[derive(Deserialize)]
@@ -126,8 +125,10 @@ enum ThermalName {
     Chamber,
 }
 
-#[derive(Deserialize, Clone, Copy, PartialEq, Eq)]
+/// A segment's `motion`: serde reads the name, strum gives it back for messages.
+#[derive(Deserialize, Clone, Copy, PartialEq, Eq, strum::IntoStaticStr)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
 enum FileMotion {
     Hold,
     MoveTo,
@@ -163,7 +164,7 @@ struct FileSegment {
     heading_deg: Option<f64>,
     position_m: Option<[f64; 3]>,
     // swing
-    axis: Option<SwingAxisName>,
+    axis: Option<SwingAxis>,
     amplitude_deg: Option<f64>,
     period_s: Option<f64>,
     // walk
@@ -181,14 +182,6 @@ struct FileSegment {
     ramp_s: Option<f64>,
 }
 
-#[derive(Deserialize, Clone, Copy)]
-#[serde(rename_all = "snake_case")]
-enum SwingAxisName {
-    Bank,
-    Pitch,
-    Heading,
-}
-
 /// A car reaches its speed (and stops) in this long, s (chosen: about 0.2 g at 10 m/s).
 const DRIVE_RAMP_S: f64 = 5.0;
 
@@ -201,19 +194,14 @@ pub fn load(path: &Path) -> Result<Scenario> {
 
 /// Parse a scenario; `file` names it in error messages.
 pub fn parse(text: &str, file: &str) -> Result<Scenario> {
-    let parsed: File = crate::toml_file::parse(text, file)?;
+    let doc = TomlFile::parse(text, file)?;
+    let parsed: File = doc.deserialize()?;
     if parsed.segment.is_empty() {
         bail!("{file}: no [[segment]]: a scenario needs at least one");
     }
     let mut segments = Vec::with_capacity(parsed.segment.len());
-    for entry in &parsed.segment {
-        let s = entry.get_ref();
-        let at = TablePlace::new(
-            text,
-            file,
-            entry.span().start,
-            format!("segment '{}'", s.label),
-        );
+    for (s, table) in parsed.segment.iter().zip(doc.array_tables("segment")) {
+        let at = doc.value_place(table, format!("segment '{}'", s.label));
         if !(s.duration_s > 0.0 && s.duration_s.is_finite()) {
             bail!(
                 "{}: duration_s must be a positive number of seconds",
@@ -225,7 +213,7 @@ pub fn parse(text: &str, file: &str) -> Result<Scenario> {
                 Some((field, _)) => bail!(
                     "{}: {field} does not belong to motion = \"{}\"",
                     at.key(field),
-                    motion_name(s.motion)
+                    <&str>::from(s.motion)
                 ),
                 None => Ok(()),
             }
@@ -398,11 +386,7 @@ pub fn parse(text: &str, file: &str) -> Result<Scenario> {
                 let (amplitude_deg, period_s) =
                     periodic(&at, "a swing", s.amplitude_deg, s.period_s)?;
                 Motion::Swing {
-                    axis: match axis {
-                        SwingAxisName::Bank => SwingAxis::Bank,
-                        SwingAxisName::Pitch => SwingAxis::Pitch,
-                        SwingAxisName::Heading => SwingAxis::Heading,
-                    },
+                    axis,
                     amplitude_deg,
                     period_s,
                 }
@@ -427,8 +411,7 @@ pub fn parse(text: &str, file: &str) -> Result<Scenario> {
         });
     }
     let mut scenario = Scenario::new(parsed.name, parsed.description, segments);
-    if let Some(board) = &parsed.board {
-        let name = board.get_ref();
+    if let Some(name) = &parsed.board {
         if !crate::board::description::BUILTIN_BOARDS
             .iter()
             .any(|b| b.0 == name)
@@ -439,15 +422,14 @@ pub fn parse(text: &str, file: &str) -> Result<Scenario> {
                 .collect();
             bail!(
                 "{}: board = \"{name}\" is not a built-in board ({})",
-                crate::toml_file::key_location(text, file, 0, "board"),
+                doc.top("").key_line("board"),
                 names.join(", ")
             );
         }
         scenario.board = Some(name.clone());
     }
-    if let Some(env) = &parsed.environment {
-        let at = TablePlace::new(text, file, env.span().start, "[environment]");
-        let e = env.get_ref();
+    if let Some(e) = &parsed.environment {
+        let at = doc.table(&["environment"], "[environment]");
         let temp_c = e.temp_c.unwrap_or(25.0);
         if !(-40.0..=85.0).contains(&temp_c) {
             bail!(
@@ -467,9 +449,8 @@ pub fn parse(text: &str, file: &str) -> Result<Scenario> {
             ThermalName::Chamber => ThermalEnvironment::Chamber,
         };
     }
-    if let Some(gps) = &parsed.gps {
-        let at = TablePlace::new(text, file, gps.span().start, "[gps]");
-        let g = gps.get_ref();
+    if let Some(g) = &parsed.gps {
+        let at = doc.table(&["gps"], "[gps]");
         if !(1.0..=4.0).contains(&g.rate_hz) {
             bail!(
                 "{}: rate_hz = {} is outside a receiver's 1–4 Hz",
@@ -615,19 +596,6 @@ fn periodic(
         );
     }
     Ok((amplitude_deg, period_s))
-}
-
-fn motion_name(m: FileMotion) -> &'static str {
-    match m {
-        FileMotion::Hold => "hold",
-        FileMotion::MoveTo => "move_to",
-        FileMotion::Swing => "swing",
-        FileMotion::Circle => "circle",
-        FileMotion::Walk => "walk",
-        FileMotion::Drive => "drive",
-        FileMotion::Foot => "foot",
-        FileMotion::Spin => "spin",
-    }
 }
 
 #[cfg(test)]
