@@ -7,21 +7,11 @@
 
 use crate::output::EventLevel;
 use crate::sample::Command;
-use strum::VariantArray;
+use strum::{EnumString, FromRepr, IntoStaticStr, VariantArray};
 
 /// A [`Command`] as a recording stores it: fieldless, so that `Feedback(on)` gets a name and
 /// a code per value. The discriminant is the binary code, the strum name the ASCII word.
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    strum::IntoStaticStr,
-    strum::EnumString,
-    strum::FromRepr,
-    strum::VariantArray,
-)]
+#[derive(Clone, Copy, IntoStaticStr, EnumString, FromRepr, VariantArray)]
 #[repr(u8)]
 pub(super) enum RecordedCommand {
     NullStart = 0,
