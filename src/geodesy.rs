@@ -6,10 +6,15 @@
 //! place for the simulator's GPS, the GPS columns of an imported log and a real receiver's
 //! NMEA fixes, so all three put a position at the same spot.
 //!
+//! Between two ENU frames ([`EnuChange`]): ENU is ECEF turned and shifted, so going from ENU
+//! about one origin to ENU about another is exactly a rotation and a translation — how the
+//! simulator's truth (ENU about its fixed origin) is put into the navigation's world (ENU about
+//! the origin the navigation chose, `nav::frame`).
+//!
 //! Which fixes are plausible at all (latitude within ±90°, longitude within ±180°, not the
 //! firmware placeholder 0°, 0°) is decided here too ([`plausible`]), for every source.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 /// WGS-84 semi-major axis, m.
 pub const WGS84_A_M: f64 = 6_378_137.0;
@@ -106,6 +111,40 @@ pub fn geodetic_at(origin: &Geodetic, enu_m: &Vector3<f64>) -> Geodetic {
     geodetic_of_ecef(&(ecef_m(origin) + enu_from_ecef(origin).transpose() * enu_m))
 }
 
+/// The exact change of coordinates from ENU about `from` to ENU about `to`:
+/// x_to = R x_from + d, with R = E_to E_fromᵀ and d = E_to (ecef(from) − ecef(to)) (E: the
+/// ECEF → ENU rotation of each origin). For origins metres apart R turns by metres / 6400 km
+/// (a microradian) and d is the origins' offset; both are kept, not approximated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnuChange {
+    pub rotation: Matrix3<f64>,
+    /// The same rotation as a quaternion (for attitudes: to_from_body = turn · from_from_body).
+    pub turn: UnitQuaternion<f64>,
+    pub offset_m: Vector3<f64>,
+}
+
+impl EnuChange {
+    pub fn between(from: &Geodetic, to: &Geodetic) -> Self {
+        let e_to = enu_from_ecef(to);
+        let rotation = e_to * enu_from_ecef(from).transpose();
+        Self {
+            rotation,
+            turn: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(rotation)),
+            offset_m: e_to * (ecef_m(from) - ecef_m(to)),
+        }
+    }
+
+    /// A position: rotated and shifted.
+    pub fn point(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.rotation * p + self.offset_m
+    }
+
+    /// A direction or a velocity: rotated only.
+    pub fn vector(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        self.rotation * v
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -194,6 +233,35 @@ mod tests {
             (east.x - 10_000.0).abs() < 1.0 && (east.z + 7.85).abs() < 0.05,
             "{east}"
         );
+    }
+
+    #[test]
+    fn a_change_of_origin_is_the_geodesy_of_every_point() {
+        // A second origin 300 m east, 2 km north and 15 m up of the first (on the ellipsoid's
+        // curve, not the tangent plane): any point's ENU about it is what the rigid change says.
+        let other = geodetic_at(&ETH, &Vector3::new(300.0, 2000.0, 15.0));
+        let change = EnuChange::between(&ETH, &other);
+        for enu in [
+            Vector3::zeros(),
+            Vector3::new(300.0, 2000.0, 15.0),
+            Vector3::new(-5000.0, 12_000.0, -40.0),
+        ] {
+            let exact = enu_about(&other, &geodetic_at(&ETH, &enu));
+            assert!((change.point(&enu) - exact).norm() < 1e-6, "{enu}");
+        }
+        // The origin of `other` is at zero; the rotation is a rotation, by the arc between the
+        // origins over the Earth's radius: 2.02 km / 6.37 Mm = 0.32 mrad.
+        assert!(change.point(&Vector3::new(300.0, 2000.0, 15.0)).norm() < 1e-6);
+        let r = change.rotation;
+        assert!((r * r.transpose() - Matrix3::identity()).norm() < 1e-12);
+        let angle = ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos();
+        assert!((angle - 2022.0 / 6.37e6).abs() < 0.1e-4, "{angle}");
+        // A velocity is turned, not shifted.
+        let v = Vector3::new(10.0, 0.0, 0.0);
+        assert!((change.vector(&v).norm() - 10.0).abs() < 1e-9);
+        assert!((change.vector(&v) - v).norm() < 10.0 * 3.3e-4);
+        assert!(change.vector(&Vector3::zeros()).norm() == 0.0);
+        assert!((change.turn.to_rotation_matrix().into_inner() - r).norm() < 1e-12);
     }
 
     #[test]

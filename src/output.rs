@@ -47,6 +47,11 @@ pub enum NavMsg {
     },
     /// Records lost so far because the navigation could not keep up with a live source.
     Dropped { t_s: f64, total: u64 },
-    /// A GPS epoch.
-    Gps(Box<GpsFix>),
+    /// A GPS epoch, where the navigation placed it in its world (None: no usable position),
+    /// and the world's origin then (the first fix places it).
+    Gps {
+        fix: Box<GpsFix>,
+        position_world_m: Option<nalgebra::Vector3<f64>>,
+        origin: Option<crate::geodesy::Geodetic>,
+    },
 }

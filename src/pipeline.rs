@@ -247,9 +247,13 @@ impl NavLoop {
             // what the filter said of it go to the recording, in order.
             SourceItem::Gps(fix) => {
                 self.flush()?;
-                self.nav.gps(&fix, &mut self.events);
+                let position_world_m = self.nav.gps(&fix, &mut self.events);
                 self.send_events(fix.t_s)?;
-                self.send(NavMsg::Gps(fix))
+                self.send(NavMsg::Gps {
+                    fix,
+                    position_world_m,
+                    origin: self.nav.frame().origin(),
+                })
             }
             SourceItem::Note { t_s, level, text } => {
                 self.flush()?;
@@ -394,7 +398,11 @@ pub fn run(
                 progress(Progress::Note(level, &text));
                 logger.event(t_s, level, &text)
             }
-            NavMsg::Gps(fix) => logger.gps(&fix),
+            NavMsg::Gps {
+                fix,
+                position_world_m,
+                origin,
+            } => logger.gps(&fix, position_world_m, origin),
             NavMsg::Dropped { t_s, total } => {
                 summary.dropped = total;
                 logger

@@ -67,9 +67,15 @@ impl Reading {
 }
 
 /// The true state of the board at a sample, known only to a simulation.
+///
+/// Its world is the simulator's: ENU about the simulator's fixed geodetic origin
+/// ([`crate::source::sim::gps::SIM_ORIGIN`]), in every simulated run and its recordings. The
+/// navigation's world is ENU about the origin the navigation chose; wherever truth is compared
+/// with an estimate or drawn beside one it is first put there (`nav::frame::TruthInWorld`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Truth {
     pub world_from_body: UnitQuaternion<f64>,
+    /// ENU about the simulator's origin, m.
     pub position_world_m: Vector3<f64>,
     pub velocity_world_m_s: Vector3<f64>,
     /// Board temperature, °C.
@@ -77,6 +83,18 @@ pub struct Truth {
     /// The sensors' true biases at this sample, where the simulator knows them (not stored
     /// in raw recordings: a replay has `None`).
     pub sensor_bias: Option<SensorBias>,
+}
+
+impl Truth {
+    /// The same state in another ENU frame: position moved, velocity and attitude turned.
+    pub fn in_frame(&self, change: &crate::geodesy::EnuChange) -> Truth {
+        Truth {
+            world_from_body: change.turn * self.world_from_body,
+            position_world_m: change.point(&self.position_world_m),
+            velocity_world_m_s: change.vector(&self.velocity_world_m_s),
+            ..*self
+        }
+    }
 }
 
 /// The true bias of each sensor (zero offset, temperature drift and wander), in SI along the
@@ -105,38 +123,23 @@ pub enum Command {
 }
 
 /// One GPS epoch as a receiver reports it: the NMEA sentences it sent and what they say.
+///
+/// A source delivers where the receiver is on the Earth, never a local position: the
+/// navigation chooses one local frame for every fix and places them in it
+/// (`nav::frame::LocalFrame`), so the simulator, a serial receiver, a log's columns, a
+/// separate GPS file and a recording all put a fix at the same spot of the same world.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GpsFix {
     /// Sensor time the fix refers to, s.
     pub t_s: f64,
-    /// Position in the world frame (ENU about the start point), m; `None` without a fix.
-    pub position_world_m: Option<Vector3<f64>>,
+    /// Latitude, longitude and height above the WGS-84 ellipsoid of the antenna; `None`
+    /// without a fix.
+    pub position: Option<crate::geodesy::Geodetic>,
     /// Horizontal accuracy the receiver claims (1 σ), m.
     pub accuracy_m: f64,
     pub satellites: u32,
     /// The sentences as received (GGA, RMC), checksums included.
     pub nmea: Vec<String>,
-    /// Latitude, longitude and height of a fix that came without NMEA (an imported log's
-    /// columns or GPS file); see [`GpsFix::geodetic_position`].
-    pub geodetic: Option<crate::geodesy::Geodetic>,
-}
-
-impl GpsFix {
-    /// Where the fix is on the WGS-84 ellipsoid: the source's own latitude and longitude, else
-    /// its GGA sentence's (height above the ellipsoid: GGA's altitude plus its geoid
-    /// separation); None without a position.
-    pub fn geodetic_position(&self) -> Option<crate::geodesy::Geodetic> {
-        self.position_world_m?;
-        if let Some(g) = self.geodetic {
-            return Some(g);
-        }
-        self.nmea
-            .iter()
-            .find_map(|line| match crate::nmea::parse::parse_sentence(line) {
-                Ok(crate::nmea::parse::NmeaSentence::Gga(gga)) => gga.geodetic(),
-                _ => None,
-            })
-    }
 }
 
 /// Anything an acquisition thread delivers, in sensor-time order.
@@ -176,41 +179,4 @@ impl RawChannels {
         temperature: true,
         magnetometer: false,
     };
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::geodesy::Geodetic;
-
-    #[test]
-    fn a_fix_is_placed_on_the_ellipsoid_by_its_own_position_or_its_gga() {
-        let gga = crate::nmea::sentence(
-            "GPGGA,120000.00,4723.0000,N,00832.0000,E,1,08,0.9,400.0,M,48.0,M,,",
-        );
-        let mut fix = GpsFix {
-            t_s: 1.0,
-            position_world_m: Some(Vector3::zeros()),
-            accuracy_m: 2.0,
-            satellites: 8,
-            nmea: vec![gga],
-            geodetic: None,
-        };
-        let g = fix.geodetic_position().unwrap();
-        assert!((g.lat_deg - (47.0 + 23.0 / 60.0)).abs() < 1e-9);
-        assert!(
-            (g.alt_m - 448.0).abs() < 1e-9,
-            "GGA altitude plus geoid separation"
-        );
-        let own = Geodetic {
-            lat_deg: 10.0,
-            lon_deg: 20.0,
-            alt_m: 5.0,
-        };
-        fix.geodetic = Some(own);
-        assert_eq!(fix.geodetic_position(), Some(own));
-        // Without a position there is nowhere to put it.
-        fix.position_world_m = None;
-        assert_eq!(fix.geodetic_position(), None);
-    }
 }

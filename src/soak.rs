@@ -68,6 +68,7 @@ pub fn run(hours: f64, rate_hz: f64) -> Result<()> {
     let started = Instant::now();
     let mut events = Vec::new();
     let (mut worst_m, mut non_finite) = (0.0f64, 0u64);
+    let mut truth_world = crate::nav::frame::TruthInWorld::default();
     let mut next_report_s = 3600.0f64.min(duration_s);
     while let Some(item) = source.next_item()? {
         let fed = nav.feed(&item, &mut events);
@@ -87,6 +88,9 @@ pub fn run(hours: f64, rate_hz: f64) -> Result<()> {
             non_finite += 1;
         }
         let Some(truth) = truth else { continue };
+        // The truth in the navigation's world (ENU about the first fix).
+        truth_world.follow(state.origin);
+        let truth = truth_world.truth(truth);
         let error_m = (sol.position_world_m - truth.position_world_m).xy().norm();
         // The first seconds until the first fix set the position do not count.
         if reading.t_s() > 30.0 {

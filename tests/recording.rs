@@ -1441,3 +1441,63 @@ fn a_drive_with_gps_draws_its_fixes_and_the_filter_on_the_map_and_follows_the_bo
     assert!(rec.entity(paths::FOLLOW).rows > 1000);
     assert!(rec.entity(paths::POSITION_SIGMA).rows > 1000);
 }
+
+/// Every item of a raw recording, and its format version.
+fn read_recording(path: &Path) -> (u16, Vec<lowcost_ins::sample::SourceItem>) {
+    let mut r = lowcost_ins::recording::RecordingReader::open(path).unwrap();
+    let mut items = Vec::new();
+    while let Some(item) = r.next_item().unwrap() {
+        items.push(item);
+    }
+    (r.format_version(), items)
+}
+
+/// A recording of format version 1 (made by the program before the navigation owned the
+/// geodetic frame: its GPS fixes in east, north, up about the simulator's origin) reads as the
+/// same run recorded now — the same samples, truth and commands, its fixes at the same
+/// latitude, longitude and height — and replays.
+#[test]
+fn a_version_1_recording_reads_as_the_same_run_recorded_now() {
+    use lowcost_ins::sample::SourceItem;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let old_path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/recording-v1/drive-v1.lcr");
+    let args = ["--scenario", "drive", "--rate", "20", "--duration", "40"];
+    let mut record = vec!["record"];
+    record.extend(args);
+    record.extend(["--seed", "3", "now.lcr"]);
+    ok(run(&record, d), "the same run recorded now");
+    let (v_old, old) = read_recording(&old_path);
+    let (v_now, now) = read_recording(&d.join("now.lcr"));
+    assert_eq!((v_old, v_now), (1, 2));
+    assert_eq!(old.len(), now.len());
+    let mut fixes = 0;
+    for (a, b) in old.iter().zip(&now) {
+        match (a, b) {
+            (SourceItem::Gps(a), SourceItem::Gps(b)) => {
+                assert_eq!((a.t_s, a.accuracy_m, a.satellites), (b.t_s, b.accuracy_m, b.satellites));
+                match (a.position, b.position) {
+                    (Some(p), Some(q)) => {
+                        assert!(
+                            (p.lat_deg - q.lat_deg).abs() < 1e-11
+                                && (p.lon_deg - q.lon_deg).abs() < 1e-11
+                                && (p.alt_m - q.alt_m).abs() < 1e-6,
+                            "{p:?} vs {q:?}"
+                        );
+                        fixes += 1;
+                    }
+                    (None, None) => {}
+                    other => panic!("{other:?}"),
+                }
+            }
+            _ => assert_eq!(a, b),
+        }
+    }
+    assert!(fixes >= 40, "{fixes} fixes");
+    let old_name = old_path.to_str().unwrap();
+    ok(
+        run(&["replay", old_name, "--save", "old.rrd"], d),
+        "the replay of a version-1 recording",
+    );
+}

@@ -80,6 +80,7 @@ pub fn run(
     let mut events = Vec::new();
     let mut t_init = None;
     let mut origin: Option<Vector3<f64>> = None;
+    let mut truth_world = crate::nav::frame::TruthInWorld::default();
     let (mut sum2, mut n) = ([[0.0; 2]; 3], 0u64);
     let (mut outage_next, mut nees_next) = (0, 0);
     while let Some(item) = source.next_item()? {
@@ -102,24 +103,30 @@ pub fn run(
                 let t = reading.t_s();
                 let dt = t - t0;
                 // The levelling counts from where Initialize put it; the filter is in the
-                // GPS's world, which is the simulator's.
+                // navigation's world (ENU about the first fix), where the truth is put too.
                 let o = *origin.get_or_insert(truth.position_world_m);
+                truth_world.follow(state.origin);
+                let truth_nav = truth_world.truth(&truth);
                 let err = [
                     (lev.position_world_m - (truth.position_world_m - o))
                         .xy()
                         .norm(),
-                    (filt.position_world_m - truth.position_world_m).xy().norm(),
+                    (filt.position_world_m - truth_nav.position_world_m)
+                        .xy()
+                        .norm(),
                 ];
                 if outage && outage_next < 2 && t >= OUTAGE_S.0 + OUTAGE_READ_S[outage_next] {
                     out.outage_error_m[outage_next] = err[1];
                     outage_next += 1;
                 }
                 if dt >= SETTLE_S {
-                    let q = &truth.world_from_body;
+                    // The levelling's axes are the simulator's (Initialize levelled it there);
+                    // the filter's are the navigation's, a few microradians apart.
+                    let q = [&truth.world_from_body, &truth_nav.world_from_body];
                     for (k, s) in [lev, filt].iter().enumerate() {
                         sum2[0][k] += err[k] * err[k];
-                        sum2[1][k] += s.tilt_error_rad(q).to_degrees().powi(2);
-                        sum2[2][k] += s.heading_error_rad(q).to_degrees().powi(2);
+                        sum2[1][k] += s.tilt_error_rad(q[k]).to_degrees().powi(2);
+                        sum2[2][k] += s.heading_error_rad(q[k]).to_degrees().powi(2);
                     }
                     n += 1;
                 }
@@ -132,9 +139,9 @@ pub fn run(
                             .map_or(f64::NAN, |pi| (e.transpose() * pi * e)[(0, 0)])
                     };
                     out.nees_position[nees_next] =
-                        nees(POS, filt.position_world_m - truth.position_world_m);
+                        nees(POS, filt.position_world_m - truth_nav.position_world_m);
                     out.nees_velocity[nees_next] =
-                        nees(VEL, filt.velocity_world_m_s - truth.velocity_world_m_s);
+                        nees(VEL, filt.velocity_world_m_s - truth_nav.velocity_world_m_s);
                     nees_next += 1;
                 }
             }

@@ -2,7 +2,9 @@
 //! serial port, a log's GPS columns, a separate GPS file, a recording), for what a fix says
 //! and how far it is believed.
 //!
-//! - Position: the fix's world position (ENU, m).
+//! - Position: the fix's world position (ENU about the navigation's origin, m), placed by the
+//!   navigation's frame (`nav::frame::LocalFrame`) from the fix's latitude, longitude and
+//!   height.
 //! - Its σ, in this order of preference: the receiver's own error estimate (the GST
 //!   sentence's latitude, longitude and height σ, NMEA 0183 §8.3.47), else the accuracy the
 //!   source claims (HDOP × UERE for NMEA, the scenario's noise, `gps_acc` of an import), else
@@ -169,9 +171,15 @@ pub struct GpsReader {
 }
 
 impl GpsReader {
-    /// Read a fix; `speed_m_s` is the navigation's current speed (for the frozen check).
-    pub fn read(&mut self, fix: &GpsFix, speed_m_s: f64) -> Result<GpsMeasurement, GpsRefusal> {
-        let r = self.judge(fix, speed_m_s);
+    /// Read a fix, placed in the world at `position_world_m` (None: no usable position);
+    /// `speed_m_s` is the navigation's current speed (for the frozen check).
+    pub fn read(
+        &mut self,
+        fix: &GpsFix,
+        position_world_m: Option<Vector3<f64>>,
+        speed_m_s: f64,
+    ) -> Result<GpsMeasurement, GpsRefusal> {
+        let r = self.judge(fix, position_world_m, speed_m_s);
         match &r {
             Ok(_) => self.used += 1,
             Err(e) => self.refused[e.index()] += 1,
@@ -179,7 +187,12 @@ impl GpsReader {
         r
     }
 
-    fn judge(&mut self, fix: &GpsFix, speed_m_s: f64) -> Result<GpsMeasurement, GpsRefusal> {
+    fn judge(
+        &mut self,
+        fix: &GpsFix,
+        position_world_m: Option<Vector3<f64>>,
+        speed_m_s: f64,
+    ) -> Result<GpsMeasurement, GpsRefusal> {
         if !fix.t_s.is_finite() {
             return Err(GpsRefusal::TimeBackwards {
                 t_s: fix.t_s,
@@ -196,9 +209,7 @@ impl GpsReader {
             });
         }
         self.previous_t_s = Some(fix.t_s);
-        let Some(p) = fix
-            .position_world_m
-            .filter(|p| p.iter().all(|v| v.is_finite()))
+        let Some(p) = position_world_m.filter(|p| p.iter().all(|v| v.is_finite()))
         else {
             self.same = None;
             return Err(GpsRefusal::NoFix);
@@ -249,14 +260,30 @@ mod tests {
     use super::*;
     use crate::nmea::{self, FixFields};
 
-    fn fix(t_s: f64, p: Vector3<f64>, accuracy_m: f64, nmea: Vec<String>) -> GpsFix {
-        GpsFix {
+    /// A fix and where the navigation placed it.
+    fn fix(
+        t_s: f64,
+        p: Vector3<f64>,
+        accuracy_m: f64,
+        nmea: Vec<String>,
+    ) -> (GpsFix, Option<Vector3<f64>>) {
+        let fix = GpsFix {
             t_s,
-            position_world_m: Some(p),
+            position: None,
             accuracy_m,
             satellites: 8,
             nmea,
-            geodetic: None,
+        };
+        (fix, Some(p))
+    }
+
+    impl GpsReader {
+        fn read_placed(
+            &mut self,
+            (fix, p): &(GpsFix, Option<Vector3<f64>>),
+            speed_m_s: f64,
+        ) -> Result<GpsMeasurement, GpsRefusal> {
+            self.read(fix, *p, speed_m_s)
         }
     }
 
@@ -276,7 +303,7 @@ mod tests {
     fn speed_and_course_become_east_and_north_velocity() {
         let mut r = GpsReader::default();
         let m = r
-            .read(&fix(1.0, Vector3::zeros(), 2.5, sentences(10.0, 90.0)), 0.0)
+            .read_placed(&fix(1.0, Vector3::zeros(), 2.5, sentences(10.0, 90.0)), 0.0)
             .unwrap();
         let v = m.velocity_world_m_s.unwrap();
         // RMC carries knots to 0.01: 19.44 kn → 10.001 m/s.
@@ -292,7 +319,7 @@ mod tests {
             "GPGST,120000.00,1.8,2.0,1.0,45.0,1.2,0.9,2.4",
         ));
         let m = GpsReader::default()
-            .read(&fix(1.0, Vector3::zeros(), 2.5, s), 0.0)
+            .read_placed(&fix(1.0, Vector3::zeros(), 2.5, s), 0.0)
             .unwrap();
         assert_eq!(m.sigma_source, SigmaSource::Gst);
         assert_eq!(m.sigma_m, Vector3::new(0.9, 1.2, 2.4));
@@ -303,34 +330,31 @@ mod tests {
         let mut r = GpsReader::default();
         let p = Vector3::new(1.0, 2.0, 3.0);
         assert!(matches!(
-            r.read(&fix(0.0, p, 0.0, vec![]), 0.0),
+            r.read_placed(&fix(0.0, p, 0.0, vec![]), 0.0),
             Err(GpsRefusal::AbsurdAccuracy { .. })
         ));
         assert!(matches!(
-            r.read(&fix(1.0, p, f64::NAN, vec![]), 0.0),
+            r.read_placed(&fix(1.0, p, f64::NAN, vec![]), 0.0),
             Err(GpsRefusal::AbsurdAccuracy { .. })
         ));
         assert!(matches!(
-            r.read(&fix(0.5, p, 2.0, vec![]), 0.0),
+            r.read_placed(&fix(0.5, p, 2.0, vec![]), 0.0),
             Err(GpsRefusal::TimeBackwards { .. })
         ));
         // Unknown accuracy is not absurd: the stated default.
-        let m = r.read(&fix(2.0, p, f64::INFINITY, vec![]), 0.0).unwrap();
+        let m = r.read_placed(&fix(2.0, p, f64::INFINITY, vec![]), 0.0).unwrap();
         assert_eq!(m.sigma_source, SigmaSource::Assumed);
         // The same position at rest is a board at rest; while moving, frozen after 5 s.
         for t in 3..8 {
-            assert!(r.read(&fix(t as f64, p, 2.0, vec![]), 0.0).is_ok());
+            assert!(r.read_placed(&fix(t as f64, p, 2.0, vec![]), 0.0).is_ok());
         }
         assert!(matches!(
-            r.read(&fix(8.0, p, 2.0, vec![]), 3.0),
+            r.read_placed(&fix(8.0, p, 2.0, vec![]), 3.0),
             Err(GpsRefusal::Frozen { .. })
         ));
-        assert!(r.read(&fix(9.0, p * 1.01, 2.0, vec![]), 3.0).is_ok());
-        let none = GpsFix {
-            position_world_m: None,
-            ..fix(10.0, p, 2.0, vec![])
-        };
-        assert_eq!(r.read(&none, 3.0), Err(GpsRefusal::NoFix));
+        assert!(r.read_placed(&fix(9.0, p * 1.01, 2.0, vec![]), 3.0).is_ok());
+        let (none, _) = fix(10.0, p, 2.0, vec![]);
+        assert_eq!(r.read(&none, None, 3.0), Err(GpsRefusal::NoFix));
         assert_eq!(r.refused, [1, 2, 1, 1]);
     }
 }

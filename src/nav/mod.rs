@@ -7,11 +7,16 @@
 //! - `filter` — the error-state Kalman filter with gravity, magnetometer and rest aiding
 //!   (`filter`), the thesis' outlook (§7.2.4, §8–9).
 //!
+//! The navigation owns the world frame: GPS fixes come as latitude, longitude and height, and
+//! its [`frame::LocalFrame`] places them all in one ENU world about an origin it chose (the
+//! first fix), for the filter, the viewer and the export alike.
+//!
 //! Commands (Null, Initialize, Feedback) arrive between records. Before the first Initialize
 //! only the levelling's attitude runs (the Cockpit is alive from switch-on); the filter
 //! starts at Initialize.
 
 pub mod filter;
+pub mod frame;
 pub mod front_end;
 pub mod gps;
 pub mod levelling;
@@ -143,6 +148,8 @@ pub struct NavState {
     pub levelling: LevellingState,
     pub filter: Option<FilterState>,
     pub cockpit: ModeId,
+    /// Where the world's origin is on the Earth, once a fix has placed it.
+    pub origin: Option<crate::geodesy::Geodetic>,
 }
 
 impl NavState {
@@ -186,6 +193,7 @@ pub struct Navigator {
     cockpit: ModeId,
     initialized: bool,
     filter_events: Vec<FilterEvent>,
+    frame: frame::LocalFrame,
 }
 
 impl Navigator {
@@ -201,7 +209,13 @@ impl Navigator {
             cockpit: settings.cockpit,
             initialized: false,
             filter_events: Vec::new(),
+            frame: frame::LocalFrame::default(),
         }
+    }
+
+    /// The world frame every position is in.
+    pub fn frame(&self) -> &frame::LocalFrame {
+        &self.frame
     }
 
     pub fn filter(&self) -> Option<&Filter> {
@@ -264,12 +278,19 @@ impl Navigator {
         }
     }
 
-    /// A GPS epoch: the filter uses it (the levelling has no use for one).
-    pub fn gps(&mut self, fix: &crate::sample::GpsFix, events: &mut Vec<NavEvent>) {
+    /// A GPS epoch: placed in the world (the first fix chooses its origin), then used by the
+    /// filter (the levelling has no use for one). Returns where it was placed.
+    pub fn gps(
+        &mut self,
+        fix: &crate::sample::GpsFix,
+        events: &mut Vec<NavEvent>,
+    ) -> Option<nalgebra::Vector3<f64>> {
+        let position_world_m = self.frame.place(fix);
         if let Some(f) = self.filter.as_mut() {
-            f.gps(fix, &mut self.filter_events);
+            f.gps(fix, position_world_m, &mut self.filter_events);
             events.extend(self.filter_events.drain(..).map(NavEvent::Filter));
         }
+        position_world_m
     }
 
     /// Process one record; events (an Euler singularity, a rail) are appended to `events`.
@@ -292,6 +313,7 @@ impl Navigator {
             levelling,
             filter,
             cockpit: self.cockpit,
+            origin: self.frame.origin(),
         }
     }
 }

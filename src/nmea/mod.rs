@@ -55,7 +55,8 @@ fn utc(seconds_of_day: f64) -> String {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FixFields {
     pub utc_s: f64,
-    /// `None`: no fix (an outage); the sentences then carry empty position fields.
+    /// Latitude, longitude (degrees) and height above the WGS-84 ellipsoid (m); `None`: no fix
+    /// (an outage), the sentences then carry empty position fields.
     pub position: Option<(f64, f64, f64)>,
     pub satellites: u32,
     pub hdop: f64,
@@ -63,18 +64,23 @@ pub struct FixFields {
     pub course_deg: f64,
 }
 
-/// `$GPGGA`: time, position, fix quality, satellites, HDOP, altitude.
+/// Geoid height above the ellipsoid GGA states, m (Zurich's, EGM96 ≈ 47.4 m; chosen for every
+/// position: a receiver's own model would say more, and a reader adds it back exactly).
+pub const GEOID_SEPARATION_M: f64 = 47.4;
+
+/// `$GPGGA`: time, position, fix quality, satellites, HDOP, altitude above the geoid (the
+/// height less [`GEOID_SEPARATION_M`]) and the separation.
 pub fn gga(f: &FixFields) -> String {
     let mut body = format!("GPGGA,{}", utc(f.utc_s));
     match f.position {
         Some((lat, lon, alt)) => {
             let _ = write!(
                 body,
-                ",{},1,{:02},{:.1},{:.1},M,47.4,M,,",
+                ",{},1,{:02},{:.1},{:.1},M,{GEOID_SEPARATION_M:.1},M,,",
                 lat_lon(lat, lon),
                 f.satellites,
                 f.hdop,
-                alt
+                alt - GEOID_SEPARATION_M
             );
         }
         None => body.push_str(",,,,,0,00,99.9,,M,,M,,"),
@@ -133,7 +139,7 @@ mod tests {
     fn fields_are_formatted_as_a_receiver_does() {
         let f = FixFields {
             utc_s: 12.0 * 3600.0 + 35.0 * 60.0 + 19.5,
-            position: Some((47.376_9, -8.541_7, 408.25)),
+            position: Some((47.376_9, -8.541_7, 455.6)),
             satellites: 8,
             hdop: 0.9,
             speed_m_s: 10.0,
@@ -141,7 +147,7 @@ mod tests {
         };
         let g = gga(&f);
         assert!(
-            g.starts_with("$GPGGA,123519.50,4722.61400,N,00832.50200,W,1,08,0.9,408.2,M,"),
+            g.starts_with("$GPGGA,123519.50,4722.61400,N,00832.50200,W,1,08,0.9,408.2,M,47.4,M,"),
             "{g}"
         );
         let r = rmc(&f);

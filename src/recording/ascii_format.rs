@@ -18,6 +18,7 @@
 use super::header::{ReadingKind, RecordingHeader};
 use super::text::{escape_into, push_f64, show_text, unescape};
 use crate::board::CHANNEL_COUNT;
+use crate::geodesy::Geodetic;
 use crate::output::EventLevel;
 use crate::sample::{Command, GpsFix, RawSample, Reading, SiSample, SourceItem, Truth};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -51,7 +52,7 @@ pub(super) fn header_lines(header: &RecordingHeader) -> String {
     if header.truth {
         out.push_str("# T t_s seq qw qx qy qz px_m py_m pz_m vx_m_s vy_m_s vz_m_s temp_c\n");
     }
-    out.push_str("# C t_s command | G t_s east_m north_m up_m accuracy_m satellites n_nmea\n");
+    out.push_str("# C t_s command | G t_s lat_deg lon_deg height_m accuracy_m satellites n_nmea\n");
     out.push_str("# M nmea_sentence (n_nmea lines after G) | N t_s info|warn|error text\n");
     out
 }
@@ -143,8 +144,12 @@ pub(super) fn push_item(out: &mut String, item: &SourceItem) {
         SourceItem::Gps(fix) => {
             out.push('G');
             push_f64(out, fix.t_s);
-            match &fix.position_world_m {
-                Some(p) => push_vec3(out, p),
+            match &fix.position {
+                Some(p) => {
+                    for v in [p.lat_deg, p.lon_deg, p.alt_m] {
+                        push_f64(out, v);
+                    }
+                }
                 None => out.push_str(" - - -"),
             }
             push_f64(out, fix.accuracy_m);
@@ -264,13 +269,15 @@ pub(super) fn parse_line(line: &str, kind: ReadingKind) -> Result<Line, String> 
             let n = rest.split_ascii_whitespace().count();
             if n != 7 {
                 return Err(format!(
-                    "GPS line has {n} fields, it needs 7 (t_s east_m north_m up_m accuracy_m \
-                     satellites n_nmea)"
+                    "GPS line has {n} fields, it needs 7 (t_s lat_deg lon_deg height_m \
+                     accuracy_m satellites n_nmea)"
                 ));
             }
             let mut f = Fields::new(rest);
             let t_s = f.f64()?;
-            let position_world_m = if rest.split_ascii_whitespace().nth(1) == Some("-") {
+            // Latitude, longitude, height; in a version-1 file east, north, up, which the
+            // reader converts (`reader::V1Fixes`).
+            let position = if rest.split_ascii_whitespace().nth(1) == Some("-") {
                 for _ in 0..3 {
                     let (v, n) = f.next()?;
                     if v != "-" {
@@ -282,7 +289,12 @@ pub(super) fn parse_line(line: &str, kind: ReadingKind) -> Result<Line, String> 
                 }
                 None
             } else {
-                Some(f.vec3()?)
+                let v = f.vec3()?;
+                Some(Geodetic {
+                    lat_deg: v.x,
+                    lon_deg: v.y,
+                    alt_m: v.z,
+                })
             };
             let accuracy_m = f.f64()?;
             let satellites = f.u64("a satellite count")?;
@@ -293,12 +305,11 @@ pub(super) fn parse_line(line: &str, kind: ReadingKind) -> Result<Line, String> 
                 .map_err(|_| format!("{count} NMEA sentences (field 8): at most 65535"))?;
             let fix = GpsFix {
                 t_s,
-                position_world_m,
+                position,
                 accuracy_m,
                 satellites,
                 // The sentences are counted as they come; a garbage count allocates nothing.
                 nmea: Vec::with_capacity(usize::from(count).min(8)),
-                geodetic: None,
             };
             Ok(Line::GpsHead(fix, usize::from(count)))
         }

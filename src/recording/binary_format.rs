@@ -10,6 +10,7 @@
 use super::header::ReadingKind;
 use super::text::canonical;
 use crate::board::CHANNEL_COUNT;
+use crate::geodesy::Geodetic;
 use crate::output::EventLevel;
 use crate::sample::{Command, GpsFix, RawSample, Reading, SiSample, SourceItem, Truth};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -182,10 +183,12 @@ pub(super) fn encode_item(out: &mut Vec<u8>, item: &SourceItem, prev_seq: &mut O
         SourceItem::Gps(fix) => {
             out.push(TAG_GPS);
             put_f64(out, fix.t_s);
-            match &fix.position_world_m {
+            match &fix.position {
                 Some(p) => {
                     out.push(1);
-                    put_vec3(out, p);
+                    for v in [p.lat_deg, p.lon_deg, p.alt_m] {
+                        put_f64(out, v);
+                    }
                 }
                 None => out.push(0),
             }
@@ -319,9 +322,18 @@ pub(super) fn decode_item(
         }
         TAG_GPS if tag == TAG_GPS => {
             let t_s = c.f64()?;
-            let position_world_m = match c.u8()? {
+            // Latitude, longitude, height; in a version-1 file east, north, up, which the
+            // reader converts (`reader::V1Fixes`).
+            let position = match c.u8()? {
                 0 => None,
-                1 => Some(c.vec3()?),
+                1 => {
+                    let v = c.vec3()?;
+                    Some(Geodetic {
+                        lat_deg: v.x,
+                        lon_deg: v.y,
+                        alt_m: v.z,
+                    })
+                }
                 other => return Err(format!("GPS position flag {other} (0 or 1)")),
             };
             let accuracy_m = c.f64()?;
@@ -335,11 +347,10 @@ pub(super) fn decode_item(
             }
             Ok(SourceItem::Gps(Box::new(GpsFix {
                 t_s,
-                position_world_m,
+                position,
                 accuracy_m,
                 satellites,
                 nmea,
-                geodetic: None,
             })))
         }
         TAG_NOTE if tag == TAG_NOTE => {

@@ -28,6 +28,7 @@ mod reader;
 mod source;
 mod tee;
 mod text;
+mod v1;
 mod validate;
 mod writer;
 
@@ -77,7 +78,9 @@ use anyhow::{Result, bail};
 use std::path::Path;
 
 /// The format version this program writes, and the newest it reads.
-pub const FORMAT_VERSION: u16 = 1;
+/// Version 2: a GPS fix's position is latitude, longitude and height (version 1: east, north,
+/// up about the source's own origin; read and converted, see `v1`).
+pub const FORMAT_VERSION: u16 = 2;
 
 /// Extension of the binary form.
 pub const BINARY_EXTENSION: &str = "lcr";

@@ -135,11 +135,19 @@ fn items_from(w: &mut Words<'_>, header: &RecordingHeader, count: usize) -> Vec<
             },
             1 => SourceItem::Gps(Box::new(GpsFix {
                 t_s: w.finite(),
-                position_world_m: if w.flag() { Some(w.vec3()) } else { None },
+                position: if w.flag() {
+                    let v = w.vec3();
+                    Some(crate::geodesy::Geodetic {
+                        lat_deg: v.x,
+                        lon_deg: v.y,
+                        alt_m: v.z,
+                    })
+                } else {
+                    None
+                },
                 accuracy_m: w.value(),
                 satellites: w.word() as u32,
                 nmea: (0..w.below(3)).map(|_| w.text()).collect(),
-                geodetic: None,
             })),
             2 => SourceItem::Note {
                 t_s: w.finite(),

@@ -118,6 +118,10 @@ pub struct RecordingReader {
     file_len: u64,
     data_start: u64,
     last_was_reader_note: bool,
+    /// A version-1 file's fixes, converted as they come.
+    v1: super::v1::V1Fixes,
+    /// An item to return before reading on (a fix held back behind its note).
+    pending: Option<SourceItem>,
 }
 
 impl RecordingReader {
@@ -181,6 +185,7 @@ impl RecordingReader {
                 show_bytes(&head, 8)
             );
         };
+        let truth = header.truth;
         Ok(Self {
             name,
             header,
@@ -194,6 +199,8 @@ impl RecordingReader {
             file_len,
             data_start,
             last_was_reader_note: false,
+            v1: super::v1::V1Fixes::new(truth),
+            pending: None,
         })
     }
 
@@ -248,6 +255,9 @@ impl RecordingReader {
         if let Some(msg) = &self.failed {
             return Err(anyhow!("{msg}"));
         }
+        if let Some(item) = self.pending.take() {
+            return Ok(Some(item));
+        }
         // The item is built in place and only checked by reference: a sample record is a
         // few dozen bytes and an item over 200, so copies of it would cost more than decoding.
         let mut origin = Origin::ReaderNote;
@@ -291,6 +301,20 @@ impl RecordingReader {
             if next.is_ok() {
                 next = Err(anyhow!(msg));
             }
+        }
+        if self.version == 1
+            && let Ok(Some(SourceItem::Gps(fix))) = &mut next
+            && let Some(text) = self.v1.upgrade(fix)
+        {
+            // The note first, at the last sample's time (before the fix's), then the fix.
+            let note = SourceItem::Note {
+                t_s: self.last_sample_t_s,
+                level: EventLevel::Warn,
+                text,
+            };
+            self.pending = std::mem::replace(&mut next, Ok(Some(note))).ok().flatten();
+            self.diag.notes_added += 1;
+            self.diag.items += 1;
         }
         next
     }

@@ -179,14 +179,14 @@ pub struct RerunLogger {
     /// The map: the fixes' trail and the filter's path, in latitude and longitude.
     map_gps: PathLog,
     map_filter: PathLog,
-    /// The last fix with a latitude and longitude, and its world position: the filter's
-    /// position is put on the map by its offset from it (a local tangent plane a few metres
-    /// across, so the source's own ENU origin never matters).
-    last_geo_fix: Option<(crate::geodesy::Geodetic, Vector3<f64>)>,
+    /// Where the navigation's world origin is on the Earth (the first fix placed it): the
+    /// filter's position goes on the map from it.
+    origin: Option<crate::geodesy::Geodetic>,
     /// Whether the last GPS epoch had a fix (to log losing and regaining it).
     gps_valid: Option<bool>,
-    /// Position of the truth at Initialize: the navigation's origin in the truth's frame.
-    truth_origin_m: Option<Vector3<f64>>,
+    /// The simulator's truth in the navigation's world (so that the true path, the estimate
+    /// and the GPS points coincide where they should).
+    truth_world: crate::nav::frame::TruthInWorld,
     last_t_s: f64,
     flushes: u64,
     true_board_shown: bool,
@@ -408,9 +408,9 @@ impl RerunLogger {
             path_gps: PathLog::new(paths::PATH_GPS, GPS_RGBA, Some(1)),
             map_gps: PathLog::on_map(paths::MAP_PATH_GPS, GPS_RGBA, Some(1)),
             map_filter: PathLog::on_map(paths::MAP_PATH_FILTER, mode_rgba(ModeId::Filter), None),
-            last_geo_fix: None,
+            origin: None,
             gps_valid: None,
-            truth_origin_m: None,
+            truth_world: Default::default(),
             last_t_s: 0.0,
             flushes: 0,
             true_board_shown: false,
@@ -457,8 +457,12 @@ impl RerunLogger {
         }
         self.buffered_since_s.get_or_insert(t_s);
 
-        if s.initialized && self.truth_origin_m.is_none() {
-            self.truth_origin_m = Some(r.truth.map_or(Vector3::zeros(), |t| t.position_world_m));
+        self.origin = s.origin.or(self.origin);
+        self.truth_world.follow(self.origin);
+        if s.initialized
+            && let Some(t) = &r.truth
+        {
+            self.truth_world.initialized(t);
         }
         // Frames on a fixed grid of sensor time (not "last frame + period", which drifts by a
         // sample whenever the period is not a whole number of samples). A gap in the data skips
@@ -517,9 +521,9 @@ impl RerunLogger {
         }
         self.attitude_board
             .push(t_s, [0.0; 3], xyzw(&cockpit_solution.world_from_body));
-        let origin = self.truth_origin_m.unwrap_or_default();
-        let truth_position = r.truth.map(|t| t.position_world_m - origin);
-        if let (Some(t), Some(tp)) = (r.truth, truth_position) {
+        let truth = r.truth.map(|t| self.truth_world.truth(&t));
+        let truth_position = truth.map(|t| t.position_world_m);
+        if let (Some(t), Some(tp)) = (truth, truth_position) {
             if !self.true_board_shown {
                 self.true_board_shown = true;
                 self.rec.log_static(
@@ -553,12 +557,9 @@ impl RerunLogger {
                     path.push(&self.rec, t_s, sol.position_world_m.into(), &self.settings)?;
                 }
             }
-            // The filter is in the GPS's world once a fix has come: on the map, at its offset
-            // from the last fix.
-            if let (Some((geo, fix_world_m)), Some(sol)) =
-                (self.last_geo_fix, s.solution(ModeId::Filter))
-            {
-                let g = crate::geodesy::geodetic_at(&geo, &(sol.position_world_m - fix_world_m));
+            // The filter is in the GPS's world once a fix has come: on the map from the origin.
+            if let (Some(origin), Some(sol)) = (self.origin, s.solution(ModeId::Filter)) {
+                let g = crate::geodesy::geodetic_at(&origin, &sol.position_world_m);
                 self.map_filter.push(
                     &self.rec,
                     t_s,
@@ -572,9 +573,7 @@ impl RerunLogger {
             }
         }
 
-        let truth_angles = r
-            .truth
-            .map(|t| EulerAngles::from_quaternion(&t.world_from_body));
+        let truth_angles = truth.map(|t| EulerAngles::from_quaternion(&t.world_from_body));
         // From Null until Initialize the estimate is the gyros integrated without their
         // offsets: plotted, it would ramp off the scale and stretch the plot's axis. Those
         // stretches are gaps (NaN); the truth runs throughout. A source that never nulls (a
@@ -584,7 +583,7 @@ impl RerunLogger {
         let truth = truth_angles
             .as_ref()
             .zip(truth_position)
-            .map(|(a, p)| (a, p, r.truth.and_then(|t| t.sensor_bias)));
+            .map(|(a, p)| (a, p, truth.and_then(|t| t.sensor_bias)));
         self.nav.push(t_s, s, truth, hidden);
         Ok(())
     }
@@ -650,13 +649,21 @@ impl RerunLogger {
         Ok(())
     }
 
-    /// Log a GPS epoch: its sentences, its fix in 3D (on the navigation's origin, like the
-    /// truth) and a trail of fixes; losing and regaining the fix are events.
-    pub fn gps(&mut self, fix: &crate::sample::GpsFix) -> Result<()> {
+    /// Log a GPS epoch: its sentences, its fix in 3D (where the navigation placed it, in the
+    /// world of the estimate and the truth) and a trail of fixes, and on the map; losing and
+    /// regaining the fix are events.
+    pub fn gps(
+        &mut self,
+        fix: &crate::sample::GpsFix,
+        position_world_m: Option<Vector3<f64>>,
+        origin: Option<crate::geodesy::Geodetic>,
+    ) -> Result<()> {
+        self.origin = origin.or(self.origin);
+        self.truth_world.follow(self.origin);
         self.rec.set_duration_secs(paths::TIMELINE, fix.t_s);
         self.rec
             .log(paths::GPS_NMEA, &rerun::TextLog::new(fix.nmea.join("\n")))?;
-        let valid = fix.position_world_m.is_some();
+        let valid = position_world_m.is_some();
         if self.gps_valid.is_some_and(|was| was != valid) {
             let text = if valid {
                 "GPS: fix regained"
@@ -672,9 +679,8 @@ impl RerunLogger {
             self.rec.set_duration_secs(paths::TIMELINE, fix.t_s);
         }
         self.gps_valid = Some(valid);
-        match fix.position_world_m {
+        match position_world_m {
             Some(p) => {
-                let p = p - self.truth_origin_m.unwrap_or_default();
                 self.rec.log(
                     paths::GPS_FIX,
                     &rerun::Points3D::new([f32x3(&p)])
@@ -687,9 +693,8 @@ impl RerunLogger {
             }
             None => self.rec.log(paths::GPS_FIX, &rerun::Clear::flat())?,
         }
-        match (fix.geodetic_position(), fix.position_world_m) {
-            (Some(g), Some(p)) => {
-                self.last_geo_fix = Some((g, p));
+        match fix.position.filter(|_| valid) {
+            Some(g) => {
                 self.rec.log(
                     paths::MAP_GPS,
                     &rerun::GeoPoints::from_lat_lon([[g.lat_deg, g.lon_deg]])

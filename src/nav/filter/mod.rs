@@ -806,14 +806,22 @@ impl Filter {
     /// The fix lies between the last sample and the next (the sources deliver items in time
     /// order), so the nominal state is moved to the fix's time by its velocity; the covariance
     /// is the one of the last epoch, at most one epoch (20 ms) old.
-    pub fn gps(&mut self, fix: &GpsFix, events: &mut Vec<FilterEvent>) -> [AidRecord; 2] {
+    ///
+    /// `position_world_m` is where the navigation placed the fix in its world (`nav::frame`;
+    /// None: the fix has no usable position).
+    pub fn gps(
+        &mut self,
+        fix: &GpsFix,
+        position_world_m: Option<Vector3<f64>>,
+        events: &mut Vec<FilterEvent>,
+    ) -> [AidRecord; 2] {
         let mut pos = AidRecord::idle(AidKind::GpsPosition, fix.t_s);
         let mut vel = AidRecord::idle(AidKind::GpsVelocity, fix.t_s);
         if !self.initialized {
             return [pos, vel];
         }
         let speed = self.translation.velocity_world_m_s.norm();
-        let m = match self.gps.reader.read(fix, speed) {
+        let m = match self.gps.reader.read(fix, position_world_m, speed) {
             Ok(m) => m,
             Err(refusal) => {
                 if refusal == GpsRefusal::NoFix {
@@ -1401,14 +1409,13 @@ mod tests {
         assert!(drift < 0.05, "heading dragged by {drift}°");
     }
 
-    fn gps_fix(t_s: f64, p: Option<Vector3<f64>>) -> GpsFix {
+    fn gps_fix(t_s: f64) -> GpsFix {
         GpsFix {
             t_s,
-            position_world_m: p,
+            position: None,
             accuracy_m: 2.0,
             satellites: 8,
             nmea: Vec::new(),
-            geodetic: None,
         }
     }
 
@@ -1423,7 +1430,7 @@ mod tests {
         let mut records = Vec::new();
         for k in 0..seconds * 100 {
             if k % 100 == 0 {
-                records.push(f.gps(&gps_fix(t, fix_at(t)), ev));
+                records.push(f.gps(&gps_fix(t), fix_at(t), ev));
             }
             f.process(&sample(t, &truth, Vector3::zeros()), ev);
             t += 0.01;
@@ -1513,9 +1520,13 @@ mod tests {
         for k in 0..3 {
             let fix = GpsFix {
                 accuracy_m: -1.0,
-                ..gps_fix(t + k as f64, Some(Vector3::zeros()))
+                ..gps_fix(t + k as f64)
             };
-            assert_eq!(f.gps(&fix, &mut ev)[0].status, AidStatus::RejectedFix);
+            let placed = Some(Vector3::zeros());
+            assert_eq!(
+                f.gps(&fix, placed, &mut ev)[0].status,
+                AidStatus::RejectedFix
+            );
         }
         assert_eq!(ev.len(), 1, "{ev:?}");
         assert!(f.solution().position_world_m.norm() == 0.0);

@@ -271,7 +271,9 @@ fn assert_round_trip(f: &FixFields) {
                 assert!(close(p.lat_deg, lat, tol_deg), "{p:?} vs {lat}");
                 assert!(close(p.lon_deg, lon, tol_deg), "{p:?} vs {lon}");
             }
-            assert!(close(g.alt_m.unwrap(), alt, 0.05 + 1e-9));
+            // The altitude is above the geoid: with the separation, the height is back.
+            let h = g.alt_m.unwrap() + g.geoid_separation_m.unwrap();
+            assert!(close(h, alt, 0.05 + 1e-9), "{h} vs {alt}");
             assert_eq!((g.quality, g.satellites), (1, Some(f.satellites)));
             assert!(close(g.hdop.unwrap(), f.hdop, 0.05 + 1e-9));
             assert!(r.valid);

@@ -25,7 +25,7 @@ fn a_newer_version_asks_for_an_update() {
     bytes[8..10].copy_from_slice(&3u16.to_le_bytes());
     assert_eq!(
         err_text(read_bytes("rec.lcr", bytes.clone())),
-        "rec.lcr: byte 8: format version 3 is newer than this program reads (1); update \
+        "rec.lcr: byte 8: format version 3 is newer than this program reads (2); update \
          lowcost-ins"
     );
     // Even when the rest of the header is gone.
@@ -39,10 +39,10 @@ fn a_newer_version_asks_for_an_update() {
         &[],
     ))
     .unwrap()
-    .replace("format_version = 1", "format_version = 2");
+    .replace("format_version = 2", "format_version = 3");
     assert_eq!(
         err_text(read_bytes("rec.lca", text.into_bytes())),
-        "rec.lca:2: format version 2 is newer than this program reads (1); update lowcost-ins"
+        "rec.lca:2: format version 3 is newer than this program reads (2); update lowcost-ins"
     );
 }
 

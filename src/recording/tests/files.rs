@@ -74,7 +74,7 @@ fn formats_are_told_by_extension_and_content() {
     )
     .unwrap();
     assert_eq!(r.format(), RecordingFormat::Ascii);
-    assert_eq!(r.format_version(), 1);
+    assert_eq!(r.format_version(), 2);
 }
 
 #[test]

@@ -13,6 +13,7 @@ mod bad_input;
 mod damage;
 mod files;
 mod round_trip;
+mod version1;
 
 // Helpers, also for the property tests.
 
@@ -125,13 +126,13 @@ pub(super) fn fingerprint(item: &SourceItem) -> String {
         }
         SourceItem::Gps(g) => {
             floats.push(g.t_s);
-            if let Some(p) = &g.position_world_m {
-                v3(p, &mut floats);
+            if let Some(p) = &g.position {
+                floats.extend([p.lat_deg, p.lon_deg, p.alt_m]);
             }
             floats.push(g.accuracy_m);
             format!(
                 "G pos={} sats={} {:?}",
-                g.position_world_m.is_some(),
+                g.position.is_some(),
                 g.satellites,
                 g.nmea
             )
@@ -258,7 +259,11 @@ fn awkward_ticks_items() -> Vec<SourceItem> {
     }
     items.push(SourceItem::Gps(Box::new(GpsFix {
         t_s: 2.0,
-        position_world_m: Some(Vector3::new(-0.0, 1e-300, f64::INFINITY)),
+        position: Some(crate::geodesy::Geodetic {
+            lat_deg: -0.0,
+            lon_deg: 1e-300,
+            alt_m: f64::INFINITY,
+        }),
         accuracy_m: f64::NAN,
         satellites: u32::MAX,
         nmea: vec![
@@ -266,15 +271,13 @@ fn awkward_ticks_items() -> Vec<SourceItem> {
             String::new(),
             "odd \\ sentence\r\n with breaks\u{0} and é".to_owned(),
         ],
-        geodetic: None,
     })));
     items.push(SourceItem::Gps(Box::new(GpsFix {
         t_s: 2.5,
-        position_world_m: None,
+        position: None,
         accuracy_m: 99.0,
         satellites: 0,
         nmea: Vec::new(),
-        geodetic: None,
     })));
     for (level, text) in [
         (EventLevel::Warn, ""),

@@ -114,11 +114,10 @@ fn the_ascii_form_reads_as_documented() {
         },
         SourceItem::Gps(Box::new(GpsFix {
             t_s: 1.0,
-            position_world_m: None,
+            position: None,
             accuracy_m: 2.5,
             satellites: 4,
             nmea: vec!["$GPGGA,,,,,,0,04,,,,,,,*66".to_owned()],
-            geodetic: None,
         })),
         SourceItem::Note {
             t_s: 1.0,
@@ -142,7 +141,7 @@ fn the_ascii_form_reads_as_documented() {
     );
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines[0], "# LCINSREC ascii");
-    assert_eq!(lines[1], "# format_version = 1");
+    assert_eq!(lines[1], "# format_version = 2");
     assert!(lines.contains(&"# rate_hz = 500.0"));
     assert!(lines.contains(&"# channel.6.adc_range = 0..4095"));
     assert!(lines.contains(&"# S t_s seq ax ay az wx wy wz T"));

@@ -37,7 +37,6 @@ pub use crate::source::common::NOTES_PER_KIND;
 pub const FALLBACK_RATE_HZ: f64 = 100.0;
 /// Earth radius of the flat-earth conversion of GPS positions to the world frame, m (as the
 /// project's simulated GPS uses).
-use crate::geodesy::enu_about;
 
 /// What an import did, for the final note and the CLI.
 #[derive(Debug, Clone, PartialEq)]
@@ -189,7 +188,6 @@ pub struct ImportSource {
     gps_file: Option<String>,
     /// Fixes of the separate file timed before the log's first sample (placed at it).
     fixes_before_start: u64,
-    gps_origin: Option<Geodetic>,
     last_position: Option<Geodetic>,
     notes: [NoteBudget; SkipKind::ALL.len() + 2],
     summary: ImportSummary,
@@ -304,7 +302,6 @@ impl ImportSource {
             fixes,
             gps_file: None,
             fixes_before_start: 0,
-            gps_origin: None,
             last_position: None,
             notes: std::array::from_fn(|_| NoteBudget::default()),
             done: false,
@@ -514,22 +511,20 @@ impl ImportSource {
 
     fn gps(&mut self, t_s: f64, fix: FileFix) {
         // The one rule of every source (`geodesy::plausible`): a placeholder or impossible
-        // position is a fix without a position, and never the origin.
-        let geodetic = fix.position.filter(crate::geodesy::plausible);
-        let position_world_m = geodetic.map(|p| {
-            let origin = *self.gps_origin.get_or_insert(p);
-            enu_about(&origin, &p)
-        });
-        if position_world_m.is_none() {
+        // position is a fix without a
+        // position, and never the origin. The fixes stay latitude, longitude and height: the
+        // navigation places them in its world (its origin: the first fix of the run, whichever
+        // of the log's columns or the separate file gives it).
+        let position = fix.position.filter(crate::geodesy::plausible);
+        if position.is_none() {
             self.summary.gps_without_position += 1;
         }
         self.queue.push_back(SourceItem::Gps(Box::new(GpsFix {
             t_s,
-            position_world_m,
+            position,
             accuracy_m: fix.accuracy_m.unwrap_or(self.spec.map.gps_accuracy_m),
             satellites: 0,
             nmea: fix.nmea,
-            geodetic,
         })));
         self.summary.gps_fixes += 1;
     }
@@ -993,7 +988,7 @@ pub(crate) mod tests {
         assert!((fixes[1].t_s - 1.5).abs() < 0.011, "{}", fixes[1].t_s);
         assert_eq!(fixes[0].accuracy_m, 0.03);
         assert_eq!(fixes[2].accuracy_m, spec.map.gps_accuracy_m);
-        let north = fixes[1].position_world_m.unwrap().y;
+        let north = place(&fixes)[1].unwrap().y;
         assert!((north - 1.11).abs() < 0.01, "{north} m north");
         let summary = src.summary().to_string();
         assert!(
@@ -1099,10 +1094,21 @@ pub(crate) mod tests {
             })
             .collect();
         assert_eq!(fixes.len(), 3);
-        assert_eq!(fixes[0].position_world_m, Some(Vector3::zeros()));
-        let p2 = fixes[2].position_world_m.unwrap();
-        // ENU on the WGS-84 ellipsoid, as an independent implementation gives it (pymap3d 3.x,
+        // The columns' own latitude, longitude and height; the navigation's frame puts the
+        // first at its origin and the others at their ENU offset on the WGS-84 ellipsoid, as
+        // an independent implementation gives it (pymap3d 3.x,
         // `geodetic2enu(47.00002, 8.00004, 502, 47, 8, 500)`).
+        assert_eq!(
+            fixes[2].position,
+            Some(Geodetic {
+                lat_deg: lat0 + 2e-5,
+                lon_deg: 8.0 + 4e-5,
+                alt_m: 502.0
+            })
+        );
+        let placed = place(&fixes);
+        assert_eq!(placed[0], Some(Vector3::zeros()));
+        let p2 = placed[2].unwrap();
         let expected = Vector3::new(3.042_477_811, 2.223_592_842, 1.999_998_887);
         assert!((p2 - expected).norm() < 1e-6, "{p2}");
         assert!((fixes[1].t_s - 0.1).abs() < 1e-9);
@@ -1145,8 +1151,15 @@ pub(crate) mod tests {
         assert!(n[0].1.contains("cannot be measured"), "{n:?}");
     }
 
+    /// The fixes' world positions as the navigation places them (about the first).
+    fn place(fixes: &[&GpsFix]) -> Vec<Option<Vector3<f64>>> {
+        let mut frame = crate::nav::frame::LocalFrame::default();
+        fixes.iter().map(|f| frame.place(f)).collect()
+    }
+
     #[test]
     fn enu_about_the_first_fix() {
+        use crate::geodesy::enu_about;
         let o = Geodetic {
             lat_deg: 0.0,
             lon_deg: 179.9999,

@@ -173,7 +173,7 @@ fn read_fixes(time_path: &Path, gps_path: &Path) -> Result<(Vec<FileFix>, u64)> 
 
 #[cfg(test)]
 mod tests {
-    use crate::sample::SourceItem;
+    use crate::sample::{GpsFix, SourceItem};
     use crate::source::Source;
     use crate::source::import::EventLevel;
     use crate::source::import::file_source::ImportSource;
@@ -355,14 +355,17 @@ mod tests {
         assert!(e.contains("gyro-0.csv is missing"), "{e}");
     }
 
+    /// The fixes' times and where the navigation places them (about the first).
     fn fixes(items: &[SourceItem]) -> Vec<(f64, Vector3<f64>)> {
-        items
+        let fixes: Vec<&GpsFix> = items
             .iter()
             .filter_map(|i| match i {
-                SourceItem::Gps(f) => Some((f.t_s, f.position_world_m.unwrap())),
+                SourceItem::Gps(f) => Some(f.as_ref()),
                 _ => None,
             })
-            .collect()
+            .collect();
+        let world = crate::nav::frame::placed(fixes.iter().copied());
+        fixes.iter().zip(world).map(|(f, p)| (f.t_s, p.unwrap())).collect()
     }
 
     #[test]

@@ -14,16 +14,15 @@
 //! from it is safe. A sentence that comes after its epoch was closed (same UTC time) is late:
 //! counted and left out.
 //!
-//! Positions are ENU about the first valid fix, flat earth (north = Δlat·R, east =
-//! Δlon·R·cos lat₀, up = Δalt, R = 6 371 000 m): exact to centimetres over the few kilometres
-//! a run spans, as in the simulator's GPS. The accuracy is HDOP × 2.5 m (chosen: the usual
+//! A fix's position is GGA's latitude, longitude and height above the WGS-84 ellipsoid (its
+//! altitude plus the geoid separation); the navigation places it in its world (`nav::frame`).
+//! The accuracy is HDOP × 2.5 m (chosen: the usual
 //! rule of thumb UERE ≈ 2.5 m for a stand-alone receiver, for want of anything better in
 //! GGA; infinite when the receiver sends no HDOP).
 
 use super::decode::Geodetic;
-use crate::nmea::parse::{Gga, LatLon, NmeaError, NmeaSentence, Rmc, Vtg, parse_sentence};
+use crate::nmea::parse::{Gga, NmeaError, NmeaSentence, Rmc, Vtg, parse_sentence};
 use crate::sample::GpsFix;
-use nalgebra::Vector3;
 
 /// User equivalent range error of a stand-alone receiver, m: accuracy = HDOP × this (chosen).
 pub const UERE_M: f64 = 2.5;
@@ -32,24 +31,6 @@ const SENTENCE_BITS: f64 = 82.0 * 10.0;
 /// Shortest quiet time that closes an epoch, s (at high baud rates the host's scheduling,
 /// not the wire, sets the gaps).
 const MIN_QUIET_S: f64 = 0.05;
-
-/// The local level frame about an origin.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LocalFrame {
-    pub origin: Geodetic,
-}
-
-impl LocalFrame {
-    /// East, north, up of a position, m.
-    pub fn enu_m(&self, p: &Geodetic) -> Vector3<f64> {
-        crate::geodesy::enu_about(&self.origin, p)
-    }
-}
-
-/// The ENU position of `p` about the frame, which the first position sets.
-fn place(frame: &mut Option<LocalFrame>, p: Geodetic) -> Vector3<f64> {
-    frame.get_or_insert(LocalFrame { origin: p }).enu_m(&p)
-}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 struct Types {
@@ -118,7 +99,6 @@ pub struct GpsCounts {
 /// Gathers sentences into epochs and epochs into fixes.
 #[derive(Debug, Clone)]
 pub struct NmeaFixBuilder {
-    frame: Option<LocalFrame>,
     epoch: Option<Epoch>,
     /// The types a complete epoch has, once learned.
     learned: Option<Types>,
@@ -146,7 +126,6 @@ impl NmeaFixBuilder {
     /// For a receiver whose port runs at `baud`: sets how long a silence closes an epoch.
     pub fn for_baud(baud: u32) -> Self {
         Self {
-            frame: None,
             epoch: None,
             learned: None,
             quiet_s: (2.0 * SENTENCE_BITS / f64::from(baud.max(1))).max(MIN_QUIET_S),
@@ -163,11 +142,6 @@ impl NmeaFixBuilder {
 
     pub fn counts(&self) -> GpsCounts {
         self.counts
-    }
-
-    /// The ENU origin, once there was a valid fix.
-    pub fn frame(&self) -> Option<LocalFrame> {
-        self.frame
     }
 
     /// Feed one line (an NMEA sentence) that arrived at sensor time `t_s`. Returns the fixes
@@ -291,28 +265,22 @@ impl NmeaFixBuilder {
         let valid = gga.quality != 0
             && epoch.rmc.as_ref().is_none_or(|r| r.valid)
             && epoch.vtg.as_ref().is_none_or(|v| v.valid);
-        let position = match (valid, gga.position, gga.alt_m) {
-            (true, Some(LatLon { lat_deg, lon_deg }), Some(alt_m)) => Some(place(
-                &mut self.frame,
-                Geodetic {
-                    lat_deg,
-                    lon_deg,
-                    alt_m,
-                },
-            )),
-            _ => None,
-        };
+        // A fix needs its height too (a GGA without altitude is no 3D fix), and passes the one
+        // rule of every source for where a fix can be.
+        let position = gga
+            .geodetic()
+            .filter(|_| valid && gga.alt_m.is_some())
+            .filter(crate::geodesy::plausible);
         self.counts.fixes += 1;
         if position.is_none() {
             self.counts.fixes_without_position += 1;
         }
         Some(GpsFix {
             t_s: epoch.first_t_s,
-            position_world_m: position,
+            position,
             accuracy_m: gga.hdop.map_or(f64::INFINITY, |h| h * UERE_M),
             satellites: gga.satellites.unwrap_or(0),
             nmea: epoch.nmea,
-            geodetic: None,
         })
     }
 }
@@ -323,7 +291,6 @@ impl NmeaFixBuilder {
 /// exactly 0°, 0° is a firmware's "no fix" placeholder and gives a fix without a position.
 #[derive(Debug, Clone, Default)]
 pub struct ColumnFixes {
-    frame: Option<LocalFrame>,
     last: Option<Geodetic>,
 }
 
@@ -336,11 +303,10 @@ impl ColumnFixes {
         let valid = crate::geodesy::plausible(&p);
         Some(GpsFix {
             t_s,
-            position_world_m: valid.then(|| place(&mut self.frame, p)),
+            position: valid.then_some(p),
             accuracy_m: f64::INFINITY,
             satellites: 0,
             nmea: Vec::new(),
-            geodetic: valid.then_some(p),
         })
     }
 }
@@ -349,6 +315,7 @@ impl ColumnFixes {
 mod tests {
     use super::*;
     use crate::nmea::{self as nmea_writer, FixFields};
+    use nalgebra::Vector3;
 
     const GGA: &str = "$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47";
     const RMC: &str = "$GPRMC,123519,A,4807.038,N,01131.000,E,022.4,084.4,230394,003.1,W*6A";
@@ -365,6 +332,12 @@ mod tests {
         }
     }
 
+    /// Where the navigation places the fixes (about the first).
+    fn placed(fixes: &[GpsFix]) -> Vec<Option<Vector3<f64>>> {
+        let mut frame = crate::nav::frame::LocalFrame::default();
+        fixes.iter().map(|f| frame.place(f)).collect()
+    }
+
     /// The simulator's inverse, about an origin.
     fn geodetic(origin: (f64, f64, f64), p: Vector3<f64>) -> (f64, f64, f64) {
         let o = Geodetic {
@@ -377,7 +350,7 @@ mod tests {
     }
 
     #[test]
-    fn the_writers_epochs_become_fixes_in_enu_about_the_first() {
+    fn the_writers_epochs_become_fixes_that_land_in_enu_about_the_first() {
         let origin = (47.376_3, 8.547_7, 470.0);
         let path = [
             Vector3::new(0.0, 0.0, 0.0),
@@ -396,9 +369,12 @@ mod tests {
         }
         fixes.extend(b.flush());
         assert_eq!(fixes.len(), path.len());
+        // GGA's altitude is above the geoid: the fix's height is above the ellipsoid again.
+        assert!((fixes[0].position.unwrap().alt_m - origin.2).abs() <= 0.05 + 1e-9);
+        let world = placed(&fixes);
         for (k, (fix, p)) in fixes.iter().zip(&path).enumerate() {
             assert!((fix.t_s - (0.25 * k as f64 + 0.03)).abs() < 1e-12);
-            let got = fix.position_world_m.unwrap();
+            let got = world[k].unwrap();
             // 5 decimals of minutes ≈ 2 cm, altitude to 0.1 m.
             assert!((got.xy() - p.xy()).norm() < 0.03, "{got} vs {p}");
             assert!((got.z - p.z).abs() <= 0.05 + 1e-9, "{got} vs {p}");
@@ -426,10 +402,9 @@ mod tests {
         assert_eq!(fixes.len(), 1);
         assert_eq!(fixes[0].t_s, 1.0);
         assert_eq!(fixes[0].nmea.len(), 3);
-        assert!(
-            fixes[0].position_world_m.unwrap().norm() < 1e-9,
-            "the origin"
-        );
+        let p = fixes[0].position.unwrap();
+        assert!((p.lat_deg - (48.0 + 7.038 / 60.0)).abs() < 1e-12);
+        assert!((p.alt_m - (545.4 + 46.9)).abs() < 1e-9, "above the ellipsoid");
         // Epoch 2 completes at its GGA.
         assert!(b.push(VTG, 2.01).unwrap().is_empty());
         let fixes = b.push(&next(GGA, "123520"), 2.02).unwrap();
@@ -449,16 +424,15 @@ mod tests {
         b.push(&nmea_writer::gga(&lost), 0.0).unwrap();
         b.push(&nmea_writer::rmc(&lost), 0.0).unwrap();
         let fix = b.flush().unwrap();
-        assert_eq!(fix.position_world_m, None);
+        assert_eq!(fix.position, None);
         assert_eq!(fix.satellites, 0);
-        assert!(b.frame().is_none(), "no origin from a no-fix epoch");
         // GGA says 1 but RMC says V: no fix either.
         let rmc_v = "$GPRMC,123519,V,4807.038,N,01131.000,E,022.4,084.4,230394,003.1,W";
         let body = &rmc_v[1..];
         let rmc_v = format!("{rmc_v}*{:02X}", crate::nmea::parse::checksum(body));
         b.push(GGA, 1.0).unwrap();
         b.push(&rmc_v, 1.0).unwrap();
-        assert_eq!(b.flush().unwrap().position_world_m, None);
+        assert_eq!(b.flush().unwrap().position, None);
         let e = b.push(&GGA.replace("*47", "*46"), 2.0).unwrap_err();
         assert!(matches!(e, NmeaError::ChecksumMismatch { .. }));
         assert!(b.flush().is_none());
@@ -507,15 +481,20 @@ mod tests {
             lon_deg: 0.0,
             alt_m: 0.0,
         };
-        assert_eq!(c.push(zero, 0.0).unwrap().position_world_m, None);
-        assert!(c.push(p, 0.1).unwrap().position_world_m.unwrap().norm() < 1e-9);
+        let none = c.push(zero, 0.0).unwrap();
+        assert_eq!(none.position, None);
+        let first = c.push(p, 0.1).unwrap();
+        assert_eq!(first.position, Some(p));
         assert!(c.push(p, 0.2).is_none());
         let north = Geodetic {
             lat_deg: 47.001,
             ..p
         };
         let fix = c.push(north, 0.3).unwrap();
-        let y = fix.position_world_m.unwrap().y;
+        let world = placed(&[none, first, fix.clone()]);
+        assert_eq!(world[0], None, "a placeholder is not the origin");
+        assert!(world[1].unwrap().norm() < 1e-9);
+        let y = world[2].unwrap().y;
         assert!(
             // pymap3d 3.x: geodetic2enu(47.001, 8, 400, 47, 8, 400).
             (y - 111.177_832_567).abs() < 1e-6,
@@ -526,18 +505,19 @@ mod tests {
 
     #[test]
     fn east_across_the_antimeridian_is_the_short_way() {
-        let frame = LocalFrame {
-            origin: Geodetic {
+        let origin = Geodetic {
+            lat_deg: 0.0,
+            lon_deg: 179.9999,
+            alt_m: 0.0,
+        };
+        let e = crate::geodesy::enu_about(
+            &origin,
+            &Geodetic {
                 lat_deg: 0.0,
-                lon_deg: 179.9999,
+                lon_deg: -179.9999,
                 alt_m: 0.0,
             },
-        };
-        let e = frame.enu_m(&Geodetic {
-            lat_deg: 0.0,
-            lon_deg: -179.9999,
-            alt_m: 0.0,
-        });
+        );
         assert!(
             (e.x - 0.0002f64.to_radians() * crate::geodesy::normal_radius_m(0.0)).abs() < 1e-3,
             "{e}"

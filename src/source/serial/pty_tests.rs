@@ -152,8 +152,9 @@ fn device_time_and_gps_on_one_port_then_the_device_goes_away() {
     }
     let f = fixes(&items);
     assert_eq!(f.len(), epochs);
+    let world = crate::nav::frame::placed(f.iter());
     for (e, fix) in f.iter().enumerate() {
-        let p = fix.position_world_m.unwrap();
+        let p = world[e].unwrap();
         assert!(
             (p.y - e as f64).abs() < 0.03 && p.x.abs() < 0.03,
             "{e}: {p}"
@@ -380,8 +381,9 @@ fn a_gps_on_a_second_port_is_merged_in_arrival_order() {
     assert_eq!(samples(&items).len(), 240);
     let f = fixes(&items);
     assert_eq!(f.len(), 5, "{:?}", notes(&items));
+    let world = crate::nav::frame::placed(f.iter());
     for (e, fix) in f.iter().enumerate() {
-        assert!((fix.position_world_m.unwrap().z - e as f64).abs() < 0.051);
+        assert!((world[e].unwrap().z - e as f64).abs() < 0.051);
         // Between the samples that arrived around it (sent at 0.13 + 0.2 e s).
         let sent_s = 0.13 + 0.2 * e as f64 - 0.02;
         assert!(

@@ -3,9 +3,10 @@
 //! Gauss–Markov process, as multipath and atmosphere errors do), optional outages during which
 //! the receiver reports "no fix", and every epoch written as NMEA GGA and RMC sentences.
 //!
-//! Positions are converted between the local ENU world frame and latitude/longitude about a
-//! fixed origin with a flat-earth approximation, which is exact to centimetres over the few
-//! kilometres a scenario spans.
+//! The simulator's world (the scenario's positions, the truth) is ENU about a fixed geodetic
+//! origin, [`SIM_ORIGIN`]; a fix is delivered as what a receiver reports, latitude, longitude
+//! and height on the WGS-84 ellipsoid (`geodesy`, exact), and the navigation places it in a
+//! world of its own choosing (`nav::frame`).
 
 use crate::geodesy::{Geodetic, geodetic_at};
 use crate::nmea::{self, FixFields};
@@ -14,10 +15,17 @@ use nalgebra::Vector3;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-/// Where the world origin lies: ETH Zurich's main building (chosen).
+/// Where the simulator's world origin lies: ETH Zurich's main building (chosen), height above
+/// the ellipsoid.
 pub const ORIGIN_LAT_DEG: f64 = 47.376_3;
 pub const ORIGIN_LON_DEG: f64 = 8.547_7;
 pub const ORIGIN_ALT_M: f64 = 470.0;
+/// The same, as the origin of the simulator's ENU world (and of its truth).
+pub const SIM_ORIGIN: Geodetic = Geodetic {
+    lat_deg: ORIGIN_LAT_DEG,
+    lon_deg: ORIGIN_LON_DEG,
+    alt_m: ORIGIN_ALT_M,
+};
 /// Correlation time of the position error, s (chosen; typical of a stand-alone receiver's
 /// atmosphere and multipath errors). A scenario may set another (`correlation_s`, 0: white).
 pub const DEFAULT_CORRELATION_S: f64 = 30.0;
@@ -41,15 +49,9 @@ pub struct GpsSettings {
     pub glitches: Vec<(f64, Vector3<f64>)>,
 }
 
-/// Latitude, longitude (degrees) and altitude (m) of a world position.
-pub fn world_to_geodetic(p: &Vector3<f64>) -> (f64, f64, f64) {
-    let origin = Geodetic {
-        lat_deg: ORIGIN_LAT_DEG,
-        lon_deg: ORIGIN_LON_DEG,
-        alt_m: ORIGIN_ALT_M,
-    };
-    let g = geodetic_at(&origin, p);
-    (g.lat_deg, g.lon_deg, g.alt_m)
+/// Latitude, longitude and height of a position in the simulator's world.
+pub fn world_to_geodetic(p: &Vector3<f64>) -> Geodetic {
+    geodetic_at(&SIM_ORIGIN, p)
 }
 
 /// The receiver's state.
@@ -113,12 +115,12 @@ impl GpsReceiver {
             .filter(|(t, _)| (t - t_s).abs() < half_epoch_s)
             .map(|(_, d)| d)
             .sum();
-        let measured = true_position_m + self.error_m + glitch;
+        let measured = world_to_geodetic(&(true_position_m + self.error_m + glitch));
         let velocity =
             true_velocity_m_s.xy() + nalgebra::Vector2::new(n(), n()) * VELOCITY_NOISE_M_S;
         let fields = FixFields {
             utc_s: START_UTC_S + t_s,
-            position: valid.then(|| world_to_geodetic(&measured)),
+            position: valid.then_some((measured.lat_deg, measured.lon_deg, measured.alt_m)),
             satellites: if valid { 8 } else { 0 },
             hdop: if valid {
                 (self.settings.noise_m / 2.5).max(0.5)
@@ -133,13 +135,13 @@ impl GpsReceiver {
         if valid {
             nmea.push(nmea::gst(&fields, &sigma));
         }
+        // The position itself, not its NMEA rounding (GGA's 1e-5 minute is 2 cm).
         GpsFix {
             t_s,
-            position_world_m: valid.then_some(measured),
+            position: valid.then_some(measured),
             accuracy_m: self.settings.noise_m,
             satellites: fields.satellites,
             nmea,
-            geodetic: None,
         }
     }
 }
@@ -147,6 +149,7 @@ impl GpsReceiver {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geodesy::enu_about;
     use rand::SeedableRng;
 
     #[test]
@@ -162,7 +165,7 @@ mod tests {
         let (mut sum2, mut n, mut lost) = (0.0, 0, 0);
         for _ in 0..(4 * 3600) {
             let fix = rx.epoch(&Vector3::zeros(), &Vector3::zeros(), &mut rng);
-            match fix.position_world_m {
+            match fix.position.map(|g| enu_about(&SIM_ORIGIN, &g)) {
                 // The glitch: one fix 100 m east of the wandering error.
                 Some(p) if fix.t_s == 200.0 => assert!(p.x > 90.0, "{p}"),
                 Some(p) => {
@@ -183,10 +186,13 @@ mod tests {
 
     #[test]
     fn the_origin_and_a_kilometre_north() {
-        let (lat, lon, alt) = world_to_geodetic(&Vector3::zeros());
-        assert!((lat - ORIGIN_LAT_DEG).abs() < 1e-12 && (lon - ORIGIN_LON_DEG).abs() < 1e-12);
-        assert!((alt - ORIGIN_ALT_M).abs() < 1e-6);
-        let (lat, _, _) = world_to_geodetic(&Vector3::new(0.0, 1000.0, 0.0));
+        let o = world_to_geodetic(&Vector3::zeros());
+        assert!(
+            (o.lat_deg - ORIGIN_LAT_DEG).abs() < 1e-12
+                && (o.lon_deg - ORIGIN_LON_DEG).abs() < 1e-12
+        );
+        assert!((o.alt_m - ORIGIN_ALT_M).abs() < 1e-6);
+        let lat = world_to_geodetic(&Vector3::new(0.0, 1000.0, 0.0)).lat_deg;
         // The WGS-84 meridian at 47.4°: 111.18 km per degree.
         assert!(((lat - ORIGIN_LAT_DEG) * 111_180.0 - 1000.0).abs() < 1.0);
     }
@@ -203,10 +209,8 @@ mod tests {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
         let xs: Vec<f64> = (0..4000)
             .map(|_| {
-                rx.epoch(&Vector3::zeros(), &Vector3::zeros(), &mut rng)
-                    .position_world_m
-                    .unwrap()
-                    .x
+                let fix = rx.epoch(&Vector3::zeros(), &Vector3::zeros(), &mut rng);
+                enu_about(&SIM_ORIGIN, &fix.position.unwrap()).x
             })
             .collect();
         let var = xs.iter().map(|x| x * x).sum::<f64>() / xs.len() as f64;

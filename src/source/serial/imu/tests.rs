@@ -103,13 +103,14 @@ fn nmea_on_the_imu_port_becomes_fixes_on_the_sample_timeline_in_order() {
     items.extend(out);
     let fixes = fixes(&items);
     assert_eq!(fixes.len(), 5);
+    let world = crate::nav::frame::placed(fixes.iter());
     for (k, f) in fixes.iter().enumerate() {
         // The GGA arrived just after sample 40k+10: it gets that sample's time, the first
         // too, although that epoch is only known complete when the receiver falls quiet.
         let expected_s = 0.005 * (40 * k + 10) as f64;
         assert!((f.t_s - expected_s).abs() < 1e-9, "{k}: {}", f.t_s);
         assert_eq!(f.nmea.len(), 2);
-        let north = f.position_world_m.unwrap().y;
+        let north = world[k].unwrap().y;
         assert!((north - (1e-5 * k as f64).to_radians() * 6_371_000.0).abs() < 0.03);
     }
     assert!(in_order_but_gps(&items), "samples and notes out of order");
@@ -343,7 +344,7 @@ fn a_partial_first_line_is_an_info_note_and_positions_in_lines_are_fixes() {
     let fixes = fixes(&items);
     assert_eq!(fixes.len(), 2);
     assert!((fixes[1].t_s - 0.02).abs() < 1e-9);
-    assert!(fixes[1].position_world_m.unwrap().y > 11.0);
+    assert!(crate::nav::frame::placed(fixes.iter())[1].unwrap().y > 11.0);
     assert_eq!(p.stats().partial_first, 1);
 }
 
