@@ -8,7 +8,7 @@
 //! | `t_s` | sensor time, s since the start of acquisition |
 //! | `qw, qx, qy, qz` | attitude quaternion `world_from_body` (Hamilton, scalar first, `qw ≥ 0`) |
 //! | `bank_deg, pitch_deg, heading_deg` | the seed's Euler angles; heading 0–360° from north, clockwise |
-//! | `pos_e_m, pos_n_m, pos_u_m` | position in the world frame (ENU about the start), m |
+//! | `pos_e_m, pos_n_m, pos_u_m` | position in the world frame (ENU about the start, or about the first GPS fix: `nav::frame`), m |
 //! | `vel_e_m_s, vel_n_m_s, vel_u_m_s` | velocity in the world frame, m/s |
 //! | `gyro_bias_x_deg_s, …_y_, …_z_` | the gyro bias the levelling has estimated and subtracts (after Null), body frame, °/s |
 //! | `accel_x_m_s2, …` `gyro_x_deg_s, …` | the corrected sensor readings in the body frame |

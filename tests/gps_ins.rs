@@ -57,3 +57,76 @@ fn an_antenna_on_the_roof_is_taken_from_the_board_file() {
     assert!(pos <= 1.5, "position RMS {pos:.2} m with the lever arm");
     assert!(heading <= 1.2, "heading RMS {heading:.2}°");
 }
+
+/// The simulator's GPS, its truth and the filter's estimate in one world (issue 11, item 2):
+/// the navigation's origin is its first fix, a few metres from the simulator's own origin;
+/// the fixes it places lie about the truth put into its world with no offset beyond their
+/// noise, and the filter follows the truth there. Without the truth's conversion the fixes
+/// would sit the first fix's error (≈ 4 m) off it on average.
+#[test]
+fn the_gps_the_truth_and_the_estimate_share_the_navigations_world() {
+    use lowcost_ins::geodesy::enu_about;
+    use lowcost_ins::nav::frame::TruthInWorld;
+    use lowcost_ins::nav::{Fed, ModeId};
+    use lowcost_ins::sample::SourceItem;
+    use lowcost_ins::source::Source;
+    use lowcost_ins::source::sim::gps::{GpsSettings, SIM_ORIGIN};
+    use lowcost_ins::source::sim::scenario::Scenario;
+    let board = Arc::new(BoardDescription::seed());
+    let mut scenario = Scenario::builtin("drive").unwrap();
+    scenario.gps = Some(GpsSettings {
+        rate_hz: 1.0,
+        noise_m: 3.0,
+        outages_s: vec![],
+        correlation_s: 0.0,
+        glitches: vec![],
+    });
+    let filter = lowcost_ins::nav::filter::FilterSettings::from_board(&board);
+    let (mut nav, mut source) = lowcost_ins::accuracy::simulated(&board, scenario, 2, filter);
+    let (mut events, mut truth_world) = (Vec::new(), TruthInWorld::default());
+    let (mut last_truth, mut first) = (None, true);
+    let (mut fix_offset, mut fixes) = (nalgebra::Vector2::zeros(), 0.0);
+    let (mut est_sum2, mut est_n) = (0.0, 0.0);
+    while let Some(item) = source.next_item().unwrap() {
+        match &item {
+            SourceItem::Gps(fix) => {
+                let placed = nav.gps(fix, &mut events);
+                let origin = nav
+                    .frame()
+                    .origin()
+                    .expect("the first fix chose the origin");
+                if first {
+                    first = false;
+                    assert_eq!(placed.map(|p| p.norm()), Some(0.0));
+                    assert_eq!(Some(origin), fix.position);
+                    let apart = enu_about(&SIM_ORIGIN, &origin).xy().norm();
+                    assert!(apart > 0.5 && apart < 15.0, "{apart} m");
+                }
+                truth_world.follow(Some(origin));
+                if let (Some(p), Some(t)) = (placed, &last_truth) {
+                    fix_offset += (p - truth_world.truth(t).position_world_m).xy();
+                    fixes += 1.0;
+                }
+            }
+            _ => {
+                let fed = nav.feed(&item, &mut events);
+                if let (Fed::State(state), SourceItem::Sample { reading, truth }) = (fed, &item) {
+                    last_truth = *truth;
+                    if let (Some(sol), Some(t)) = (state.solution(ModeId::Filter), truth)
+                        && reading.t_s() > 30.0
+                    {
+                        let e = sol.position_world_m - truth_world.truth(t).position_world_m;
+                        est_sum2 += e.xy().norm_squared();
+                        est_n += 1.0;
+                    }
+                }
+            }
+        }
+        events.clear();
+    }
+    // 3 m per axis over a few hundred fixes: the mean offset within ±0.5 m (> 3σ).
+    let mean = fix_offset / fixes;
+    assert!(fixes > 150.0 && mean.norm() < 0.5, "{mean} m over {fixes}");
+    let rms = (est_sum2 / est_n).sqrt();
+    assert!(rms < 1.5, "the filter's position RMS {rms:.2} m");
+}

@@ -1476,7 +1476,10 @@ fn a_version_1_recording_reads_as_the_same_run_recorded_now() {
     for (a, b) in old.iter().zip(&now) {
         match (a, b) {
             (SourceItem::Gps(a), SourceItem::Gps(b)) => {
-                assert_eq!((a.t_s, a.accuracy_m, a.satellites), (b.t_s, b.accuracy_m, b.satellites));
+                assert_eq!(
+                    (a.t_s, a.accuracy_m, a.satellites),
+                    (b.t_s, b.accuracy_m, b.satellites)
+                );
                 match (a.position, b.position) {
                     (Some(p), Some(q)) => {
                         assert!(

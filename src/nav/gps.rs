@@ -209,8 +209,7 @@ impl GpsReader {
             });
         }
         self.previous_t_s = Some(fix.t_s);
-        let Some(p) = position_world_m.filter(|p| p.iter().all(|v| v.is_finite()))
-        else {
+        let Some(p) = position_world_m.filter(|p| p.iter().all(|v| v.is_finite())) else {
             self.same = None;
             return Err(GpsRefusal::NoFix);
         };
@@ -342,7 +341,9 @@ mod tests {
             Err(GpsRefusal::TimeBackwards { .. })
         ));
         // Unknown accuracy is not absurd: the stated default.
-        let m = r.read_placed(&fix(2.0, p, f64::INFINITY, vec![]), 0.0).unwrap();
+        let m = r
+            .read_placed(&fix(2.0, p, f64::INFINITY, vec![]), 0.0)
+            .unwrap();
         assert_eq!(m.sigma_source, SigmaSource::Assumed);
         // The same position at rest is a board at rest; while moving, frozen after 5 s.
         for t in 3..8 {

@@ -52,12 +52,18 @@ fn a_serial_receivers_fixes_are_placed_about_its_first_gga() {
     let f = fixes(&items);
     let first = f[0].unwrap();
     // GGA's position, its height above the ellipsoid (altitude + geoid separation).
-    assert!((first.lat_deg - (47.0 + 23.0 / 60.0)).abs() < 1e-10, "{first:?}");
+    assert!(
+        (first.lat_deg - (47.0 + 23.0 / 60.0)).abs() < 1e-10,
+        "{first:?}"
+    );
     assert!((first.lon_deg - (8.0 + 32.0 / 60.0)).abs() < 1e-10);
     assert!((first.alt_m - 448.0).abs() < 1e-6);
     assert_eq!(f[1], None);
     let later = enu_about(&first, &f[2].unwrap());
-    assert!((later - Vector3::new(10.0, 20.0, 1.0)).norm() < 1e-6, "{later}");
+    assert!(
+        (later - Vector3::new(10.0, 20.0, 1.0)).norm() < 1e-6,
+        "{later}"
+    );
     assert!(!items.iter().any(|i| matches!(i, SourceItem::Note { .. })));
 }
 
@@ -108,7 +114,11 @@ fn fixes_without_sentences_keep_their_shape_about_a_stand_in_origin_and_say_so()
         .collect();
     assert_eq!(notes.len(), 1, "{notes:?}");
     assert!(notes[0].contains("format version 1"), "{}", notes[0]);
-    assert!(matches!(items[1], SourceItem::Note { .. }), "{:?}", items[1]);
+    assert!(
+        matches!(items[1], SourceItem::Note { .. }),
+        "{:?}",
+        items[1]
+    );
     assert_eq!(diag.notes_added, 1);
 }
 

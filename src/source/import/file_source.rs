@@ -35,8 +35,6 @@ use std::path::{Path, PathBuf};
 pub use crate::source::common::NOTES_PER_KIND;
 /// The rate assumed for a log with a single sample (no interval to measure), Hz.
 pub const FALLBACK_RATE_HZ: f64 = 100.0;
-/// Earth radius of the flat-earth conversion of GPS positions to the world frame, m (as the
-/// project's simulated GPS uses).
 
 /// What an import did, for the final note and the CLI.
 #[derive(Debug, Clone, PartialEq)]
@@ -1064,6 +1062,56 @@ pub(crate) mod tests {
         assert!(
             e.contains("accel z is column 7, but the header (line 1) has 6 fields"),
             "{e}"
+        );
+    }
+
+    #[test]
+    fn a_gps_files_placeholder_is_no_fix_and_its_first_real_fix_is_the_origin() {
+        // A receiver prints 0°, 0° before its first fix; then fixes 30 m east of each other.
+        let dir = tempfile::tempdir().unwrap();
+        let mut text = String::new();
+        for k in 0..400 {
+            text.push_str(&format!("{:.2},0,0,0,0,0,1\n", 100.0 + k as f64 * 0.01));
+        }
+        let log = write(&dir, "imu.csv", &text);
+        let start = Geodetic {
+            lat_deg: -33.9,
+            lon_deg: 151.2,
+            alt_m: 20.0,
+        };
+        let east = crate::geodesy::geodetic_at(&start, &Vector3::new(30.0, 0.0, 0.0));
+        let gps = write(
+            &dir,
+            "gnss.txt",
+            &format!(
+                "100.5 0.0 0.0 0\n101.5 {} {} {}\n102.5 {} {} {}\n",
+                start.lat_deg, start.lon_deg, start.alt_m, east.lat_deg, east.lon_deg, east.alt_m
+            ),
+        );
+        let spec = custom("time=1:s,gyro=2..4:deg/s,accel=5..7:g");
+        let mut src = ImportSource::open(&log, &spec)
+            .unwrap()
+            .with_gps_file(&gps)
+            .unwrap();
+        let items = drain(&mut src);
+        let fixes: Vec<&GpsFix> = items
+            .iter()
+            .filter_map(|i| match i {
+                SourceItem::Gps(f) => Some(f.as_ref()),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(fixes.len(), 3);
+        assert_eq!(fixes[0].position, None);
+        let placed = place(&fixes);
+        assert_eq!(placed[0], None);
+        assert_eq!(placed[1], Some(Vector3::zeros()));
+        let p = placed[2].unwrap();
+        assert!((p - Vector3::new(30.0, 0.0, 0.0)).norm() < 1e-6, "{p}");
+        assert!(
+            src.summary()
+                .to_string()
+                .contains("without a plausible position")
         );
     }
 

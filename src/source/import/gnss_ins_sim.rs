@@ -365,7 +365,11 @@ mod tests {
             })
             .collect();
         let world = crate::nav::frame::placed(fixes.iter().copied());
-        fixes.iter().zip(world).map(|(f, p)| (f.t_s, p.unwrap())).collect()
+        fixes
+            .iter()
+            .zip(world)
+            .map(|(f, p)| (f.t_s, p.unwrap()))
+            .collect()
     }
 
     #[test]

@@ -404,7 +404,10 @@ mod tests {
         assert_eq!(fixes[0].nmea.len(), 3);
         let p = fixes[0].position.unwrap();
         assert!((p.lat_deg - (48.0 + 7.038 / 60.0)).abs() < 1e-12);
-        assert!((p.alt_m - (545.4 + 46.9)).abs() < 1e-9, "above the ellipsoid");
+        assert!(
+            (p.alt_m - (545.4 + 46.9)).abs() < 1e-9,
+            "above the ellipsoid"
+        );
         // Epoch 2 completes at its GGA.
         assert!(b.push(VTG, 2.01).unwrap().is_empty());
         let fixes = b.push(&next(GGA, "123520"), 2.02).unwrap();
