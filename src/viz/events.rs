@@ -83,10 +83,10 @@ pub fn describe(e: &NavEvent) -> (EventLevel, String) {
 }
 
 fn describe_filter_event(e: &crate::nav::filter::FilterEvent) -> (EventLevel, String) {
-    use crate::nav::filter::{FilterEvent, STUCK_S};
+    use crate::nav::filter::{FilterEvent, HeadingStart, STUCK_S};
     match e {
         FilterEvent::Started {
-            heading_from_mag,
+            heading,
             tilt_deg,
             gyro_noise_deg_s_rt_hz,
             accel_noise_ug_rt_hz,
@@ -96,10 +96,12 @@ fn describe_filter_event(e: &crate::nav::filter::FilterEvent) -> (EventLevel, St
             format!(
                 "filter: started, tilted {tilt_deg:.2}° from level (from the accelerometers), heading {}; \
                  noise gyro {gyro_noise_deg_s_rt_hz:.4} °/s/√Hz, accelerometer {accel_noise_ug_rt_hz:.0} µg/√Hz{}",
-                if *heading_from_mag {
-                    "from the magnetometer (magnetic north)"
-                } else {
-                    "declared: the long axis is north"
+                match heading {
+                    HeadingStart::Compass => "from the magnetometer (magnetic north)",
+                    HeadingStart::Declared => "declared: the long axis is north",
+                    HeadingStart::Unknown =>
+                        "unknown (no compass, none declared): shown from the long axis at \
+                         Initialize until the GPS course gives it",
                 },
                 if *stance {
                     "; foot-mounted: zero velocity at every footfall"

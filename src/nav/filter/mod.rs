@@ -63,7 +63,7 @@ pub struct FilterDiagnostics {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FilterEvent {
     Started {
-        heading_from_mag: bool,
+        heading: HeadingStart,
         tilt_deg: f64,
         gyro_noise_deg_s_rt_hz: f64,
         accel_noise_ug_rt_hz: f64,
@@ -96,6 +96,22 @@ pub enum FilterEvent {
     /// A fix was refused before any test (first of each kind; all are counted).
     GpsRefused(GpsRefusal),
 }
+
+/// Where the heading at Initialize came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HeadingStart {
+    /// The magnetometer's field (magnetic north).
+    Compass,
+    /// The seed's declaration: the long axis is north.
+    Declared,
+    /// Nobody said: the long axis at Initialize is shown as north, the heading σ is that of a
+    /// uniform direction, and no update moves it until the GPS course gives it.
+    Unknown,
+}
+
+/// 1 σ of a heading nothing says anything about, rad: a direction uniform over the circle
+/// has σ = π/√3 (104°).
+pub const UNKNOWN_HEADING_SIGMA_RAD: f64 = std::f64::consts::PI / 1.732_050_807_568_877_2;
 
 /// A channel that keeps one exact value this long is stuck: sensor noise makes every live
 /// channel change within a few samples, even at a 12-bit converter's resolution.
@@ -192,6 +208,9 @@ pub struct Filter {
     previous: Option<(Vector3<f64>, Vector3<f64>, f64)>,
     epoch: Epoch,
     plumb: PlumbLine,
+    /// The heading is known (a compass, a declaration, or a GPS course since): until then no
+    /// update moves it — with a σ of 104° every linearised correction of it would be noise.
+    heading_known: bool,
     rest: RestDetector,
     /// The foot's stance detector, where the board is foot-mounted (`--stance on`).
     stance: Option<StanceDetector>,
@@ -230,6 +249,9 @@ struct GpsState {
     refusal_reported: [bool; 4],
     /// The last fix's horizontal velocity and its time, s.
     last_velocity: Option<(f64, nalgebra::Vector2<f64>)>,
+    /// The last fix without a velocity: time (s), position (world, m), horizontal σ (m), for
+    /// the course between fixes.
+    last_position: Option<(f64, Vector3<f64>, f64)>,
 }
 
 impl GpsState {
@@ -241,6 +263,9 @@ impl GpsState {
         })
     }
 }
+
+/// The interval between two position fixes whose course may give the heading, s.
+const COURSE_FROM_FIXES_S: (f64, f64) = (0.2, 2.0);
 
 /// What the plumb line's horizontal part may show beyond the tilt's 3σ in a GPS run, m/s²:
 /// three times the low-passed noise of a consumer accelerometer (≈ 0.03 m/s² over 2 s) plus
@@ -268,6 +293,7 @@ impl Filter {
             previous: None,
             epoch: Epoch::start(),
             plumb: PlumbLine::default(),
+            heading_known: false,
             rest: RestDetector::new(RestSettings::from_noise(0.0, 0.0)),
             stance: settings.stance.map(StanceDetector::new),
             mag_ref: None,
@@ -412,11 +438,12 @@ impl Filter {
             + self.noise.accel_m_s2_rt_hz.powi(2) / (n_window * dt))
             .sqrt()
             / STANDARD_GRAVITY_M_S2;
-        let heading_sigma = if from_mag {
-            s.mag.heading_sigma_rad
-        } else {
-            s.declared_heading_sigma_rad
+        let (heading_start, heading_sigma) = match (from_mag, s.declared_heading_sigma_rad) {
+            (true, _) => (HeadingStart::Compass, s.mag.heading_sigma_rad),
+            (false, Some(sigma)) => (HeadingStart::Declared, sigma),
+            (false, None) => (HeadingStart::Unknown, UNKNOWN_HEADING_SIGMA_RAD),
         };
+        self.heading_known = heading_start != HeadingStart::Unknown;
         let mut p = Cov::zeros();
         let mut set = |start: usize, sigma: [f64; 3]| {
             for k in 0..3 {
@@ -448,7 +475,7 @@ impl Filter {
         self.initialized = true;
         self.window_open = false;
         events.push(FilterEvent::Started {
-            heading_from_mag: from_mag,
+            heading: heading_start,
             tilt_deg: up_body.angle(&Vector3::z()).to_degrees(),
             gyro_noise_deg_s_rt_hz: self.noise.gyro_rad_s_rt_hz.to_degrees(),
             accel_noise_ug_rt_hz: self.noise.accel_m_s2_rt_hz / STANDARD_GRAVITY_M_S2 * 1e6,
@@ -653,6 +680,17 @@ impl Filter {
         for k in 0..3 {
             self.p[(VEL + k, VEL + k)] += accel_scale_var;
         }
+        if !self.heading_known {
+            // Without a heading the direction of the horizontal velocity is unknown too (the
+            // linearised heading error covers small turns of it, not a quarter turn): each
+            // horizontal axis is then at least as uncertain as the speed, so that the GPS fixes
+            // hold the velocity and position until the course gives the heading.
+            let speed_m_s = self.translation.velocity_world_m_s.xy().norm();
+            for k in 0..2 {
+                let v = &mut self.p[(VEL + k, VEL + k)];
+                *v = v.max(speed_m_s.powi(2));
+            }
+        }
 
         // The GPS records are the fixes' (kept until the next); the others are this epoch's.
         let mut aids = AidKind::ALL.map(|k| {
@@ -761,7 +799,16 @@ impl Filter {
             record.status = AidStatus::RejectedGate;
             return;
         }
-        let dx = eskf::update_considering(&mut self.p, h, r, y, &s_inv, considered);
+        let dx = if self.heading_known || considered.contains(&(ATT + 2)) {
+            eskf::update_considering(&mut self.p, h, r, y, &s_inv, considered)
+        } else {
+            // Callers consider at most two states of their own.
+            let mut with_heading = [0; 4];
+            with_heading[..considered.len()].copy_from_slice(considered);
+            with_heading[considered.len()] = ATT + 2;
+            let all = &with_heading[..=considered.len()];
+            eskf::update_considering(&mut self.p, h, r, y, &s_inv, all)
+        };
         self.inject(&dx);
         record.status = AidStatus::Accepted;
     }
@@ -894,6 +941,15 @@ impl Filter {
             pos.status = AidStatus::Reset;
         }
 
+        if m.velocity_world_m_s.is_none() {
+            self.course_from_fixes(
+                m.t_s,
+                &m.position_world_m,
+                m.sigma_m.x.max(m.sigma_m.y),
+                events,
+            );
+        }
+
         // Horizontal velocity.
         if let Some(vh) = m.velocity_world_m_s {
             self.gps.last_velocity = Some((m.t_s, vh));
@@ -902,8 +958,9 @@ impl Filter {
             let heading_sigma = self.p[(ATT + 2, ATT + 2)].max(0.0).sqrt();
             let gs = self.settings.gps;
             let fast = vh.norm() >= gs.course_heading_min_speed_m_s;
+            let course_sigma = crate::nav::gps::VELOCITY_SIGMA_M_S / vh.norm().max(1e-3);
             if fast && heading_sigma > gs.course_heading_above_sigma_rad {
-                self.heading_from_course(&vh, events);
+                self.heading_from_course(&vh, course_sigma, events);
             }
             // The antenna moves with the board and with the turn of its lever arm, C (ω × l);
             // a rotation δθ turns that term too: −[C (ω × l)]× δθ.
@@ -928,7 +985,7 @@ impl Filter {
                 // moves fast enough for the course to say where it points (a heading far off
                 // is what keeps a velocity from fitting).
                 if fast {
-                    self.heading_from_course(&vh, events);
+                    self.heading_from_course(&vh, course_sigma, events);
                 }
                 // East and north only: the vertical velocity stays as it is.
                 self.reset_block(
@@ -1015,12 +1072,43 @@ impl Filter {
         }
     }
 
+    /// A receiver (or a file) that gives positions only: the course over ground from this fix
+    /// and the last, for a heading nothing else gave (σ above `course_heading_above_sigma_rad`).
+    /// Used only where the displacement outweighs the fixes' noise — √(σ₁² + σ₂²)/|Δp| at most
+    /// that same σ, 16 σ apart for 5° — and the fixes lie within `COURSE_FROM_FIXES_S` (a car
+    /// turns within seconds; RTK's centimetres give a course at walking pace, 3 m fixes only
+    /// 70 m apart).
+    fn course_from_fixes(
+        &mut self,
+        t_s: f64,
+        position_world_m: &Vector3<f64>,
+        sigma_m: f64,
+        events: &mut Vec<FilterEvent>,
+    ) {
+        if let Some((t0, p0, sigma0_m)) = self.gps.last_position {
+            let dt = t_s - t0;
+            let d = (position_world_m - p0).xy();
+            let gs = self.settings.gps;
+            let course_sigma = (sigma_m.powi(2) + sigma0_m.powi(2)).sqrt() / d.norm().max(1e-9);
+            let heading_sigma = self.p[(ATT + 2, ATT + 2)].max(0.0).sqrt();
+            if (COURSE_FROM_FIXES_S.0..=COURSE_FROM_FIXES_S.1).contains(&dt)
+                && d.norm() / dt >= gs.course_heading_min_speed_m_s
+                && course_sigma <= gs.course_heading_above_sigma_rad
+                && heading_sigma > gs.course_heading_above_sigma_rad
+            {
+                self.heading_from_course(&(d / dt), course_sigma, events);
+            }
+        }
+        self.gps.last_position = Some((t_s, *position_world_m, sigma_m));
+    }
+
     /// Turn the attitude about the world's up so that the long axis (body y) points along the
     /// course over ground `v_en` (east, north): what a board carried or mounted facing the
     /// way it moves shows of its heading. The heading's correlations are cut and its σ set.
     fn heading_from_course(
         &mut self,
         v_en: &nalgebra::Vector2<f64>,
+        course_sigma_rad: f64,
         events: &mut Vec<FilterEvent>,
     ) {
         let long_axis = self.world_from_body * Vector3::y();
@@ -1042,8 +1130,9 @@ impl Filter {
             self.p[(i, j)] = 0.0;
             self.p[(j, i)] = 0.0;
         }
-        let course_sigma = crate::nav::gps::VELOCITY_SIGMA_M_S / v_en.norm().max(1e-3);
-        self.p[(i, i)] = course_sigma.powi(2) + self.settings.gps.course_heading_sigma_rad.powi(2);
+        self.p[(i, i)] =
+            course_sigma_rad.powi(2) + self.settings.gps.course_heading_sigma_rad.powi(2);
+        self.heading_known = true;
         events.push(FilterEvent::HeadingFromCourse {
             correction_deg: correction.to_degrees(),
         });
@@ -1407,6 +1496,89 @@ mod tests {
         );
         let drift = (f.solution().angles.heading_rad - h0).to_degrees().abs();
         assert!(drift < 0.05, "heading dragged by {drift}°");
+    }
+
+    /// A log without a compass or a declaration (a car's data set parked facing east): the
+    /// heading stays where Initialize put it, with a σ of 104°, no update moving it, until
+    /// position-only fixes 1 s apart give the course; then it is east.
+    #[test]
+    fn an_unknown_heading_waits_for_the_course_of_position_only_fixes() {
+        let truth = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -90f64.to_radians());
+        let imu = |t_s: f64, accel_world: Vector3<f64>| SiSample {
+            accel_body_m_s2: truth.inverse() * (accel_world + Vector3::new(0.0, 0.0, G)),
+            mag_body_ut: None,
+            ..sample(t_s, &truth, Vector3::zeros())
+        };
+        let mut f = Filter::new(FilterSettings::for_unknown_imu());
+        let mut ev = Vec::new();
+        let mut t = 0.0;
+        for _ in 0..100 {
+            f.process(&imu(t, Vector3::zeros()), &mut ev);
+            t += 0.01;
+        }
+        f.initialize(None, &mut ev);
+        assert!(
+            ev.iter().any(|e| matches!(
+                e,
+                FilterEvent::Started {
+                    heading: HeadingStart::Unknown,
+                    ..
+                }
+            )),
+            "{ev:?}"
+        );
+        let heading_deg = |f: &Filter| f.solution().angles.heading_rad.to_degrees();
+        let start_deg = heading_deg(&f);
+        let sigma_deg = |f: &Filter| {
+            f.solution()
+                .sigma
+                .unwrap()
+                .attitude_world_rad
+                .z
+                .to_degrees()
+        };
+        assert!((sigma_deg(&f) - 103.9).abs() < 0.1, "{}", sigma_deg(&f));
+        // 2 m/s² east for 5 s, then 10 m/s; an RTK-like fix (5 cm) every second.
+        let (t0, mut east_m, mut speed) = (t, 0.0, 0.0);
+        for k in 0..1500 {
+            let accel = if t - t0 < 5.0 { 2.0 } else { 0.0 };
+            if k % 100 == 0 {
+                let fix = GpsFix {
+                    accuracy_m: 0.05,
+                    ..gps_fix(t)
+                };
+                let recs = f.gps(&fix, Some(Vector3::new(east_m, 0.0, 0.0)), &mut ev);
+                // The fixes are taken from the second on: a heading unknown leaves the
+                // velocity's direction unknown, and its covariance says so.
+                if k > 0 {
+                    assert_eq!(recs[0].status, AidStatus::Accepted, "at {t} s");
+                }
+                if !ev
+                    .iter()
+                    .any(|e| matches!(e, FilterEvent::HeadingFromCourse { .. }))
+                {
+                    let moved = (heading_deg(&f) - start_deg).abs();
+                    // (The strapdown turns it by the jitter of the samples only.)
+                    assert!(
+                        moved < 1e-3,
+                        "an unknown heading moved by {moved}° at {t} s"
+                    );
+                }
+            }
+            f.process(&imu(t, Vector3::new(accel, 0.0, 0.0)), &mut ev);
+            east_m += speed * 0.01 + 0.5 * accel * 1e-4;
+            speed += accel * 0.01;
+            t += 0.01;
+        }
+        assert!(
+            ev.iter()
+                .any(|e| matches!(e, FilterEvent::HeadingFromCourse { .. })),
+            "{ev:?}"
+        );
+        assert!((heading_deg(&f) - 90.0).abs() < 1.0, "{}", heading_deg(&f));
+        assert!(sigma_deg(&f) < 3.0, "{}", sigma_deg(&f));
+        let v = f.solution().velocity_world_m_s;
+        assert!((v - Vector3::new(speed, 0.0, 0.0)).norm() < 0.1, "{v:?}");
     }
 
     fn gps_fix(t_s: f64) -> GpsFix {

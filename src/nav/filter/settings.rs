@@ -136,10 +136,14 @@ pub struct FilterSettings {
     /// rotation (7.3e-5 rad/s = 15 °/h), which this flat-Earth filter does not model.
     pub zero_rate_floor_rad_s: f64,
     /// Heading at Initialize from the magnetometer (magnetic north) where the source has one;
-    /// else the seed's declaration: the long axis points north.
+    /// else the declaration below, if any.
     pub heading_from_mag: bool,
-    /// 1 σ of a declared heading, rad (2°: a board set down by eye along a line).
-    pub declared_heading_sigma_rad: f64,
+    /// The seed's declaration — the long axis points north — and its 1 σ, rad (2°: a board
+    /// set down by eye along a line). None where nobody declared anything (another IMU's log,
+    /// a serial IMU: a car's data set starts facing wherever the car was parked): the heading
+    /// is then unknown — shown from the long axis at Initialize with the σ of a uniform
+    /// direction, and moved by no update until the GPS course gives it.
+    pub declared_heading_sigma_rad: Option<f64>,
     /// GPS aiding (position and velocity from fixes).
     pub gps: GpsSettings,
     /// A zero-velocity update at every footfall of a foot-mounted board (`--stance on`): the
@@ -218,6 +222,8 @@ impl FilterSettings {
         Self {
             noise: NoiseSource::Given(noise),
             gps,
+            // The seed defines the long axis as north at initialisation (SEED.md §6.1).
+            declared_heading_sigma_rad: Some(2f64.to_radians()),
             // After the seed's Null the biases left are the wander since (≈ its σ).
             initial_gyro_bias_rad_s: noise.gyro_bias_rad_s,
             initial_accel_bias_m_s2: noise.accel_bias_m_s2,
@@ -270,7 +276,7 @@ impl FilterSettings {
             velocity_lost_sigma_m_s: 0.5,
             zero_rate_floor_rad_s: 7.3e-5,
             heading_from_mag: true,
-            declared_heading_sigma_rad: 2f64.to_radians(),
+            declared_heading_sigma_rad: None,
             gps: GpsSettings::default(),
             stance: None,
             // What a 1 s rest window leaves of the gyro offset (noise and the wander), and an
