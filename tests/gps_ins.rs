@@ -130,3 +130,163 @@ fn the_gps_the_truth_and_the_estimate_share_the_navigations_world() {
     let rms = (est_sum2 / est_n).sqrt();
     assert!(rms < 1.5, "the filter's position RMS {rms:.2} m");
 }
+
+/// A data set in the layout of the GNSS/INS toolboxes (KF-GINS's): angle and velocity
+/// increments in FRD without a header, at 200 Hz, and a position-only GNSS file with its σ —
+/// of a car parked facing 120° (no compass, nothing declared), then driving a rectangle at
+/// 10 m/s. Imported as a user would, with the README's mapping: the heading stays unknown
+/// until the course between fixes gives it, and the position stays below the fixes' noise.
+#[test]
+fn a_toolbox_data_set_of_increments_and_positions_only_navigates_from_an_unknown_heading() {
+    use lowcost_ins::geodesy::{Geodetic, geodetic_at};
+    use nalgebra::Vector3;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    use std::fmt::Write;
+
+    let dir = tempfile::tempdir().unwrap();
+    let (rate_hz, seconds, g): (f64, f64, f64) = (200.0, 120.0, 9.80665);
+    let dt = 1.0 / rate_hz;
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
+    // A consumer IMU: 0.005 °/s/√Hz and 100 µg/√Hz, constant biases of 0.02 °/s and 2 mg.
+    let gyro_noise = Normal::new(0.0, 0.005f64.to_radians() * rate_hz.sqrt()).unwrap();
+    let accel_noise = Normal::new(0.0, 100e-6 * g * rate_hz.sqrt()).unwrap();
+    let gyro_bias = Vector3::new(0.02, -0.015, 0.01).map(f64::to_radians);
+    let accel_bias = Vector3::new(0.02, -0.01, 0.015);
+    let (fix_sigma_m, fix_noise) = (0.5, Normal::new(0.0, 0.5).unwrap());
+    let origin = Geodetic {
+        lat_deg: 30.5,
+        lon_deg: 114.3,
+        alt_m: 20.0,
+    };
+    // Parked 10 s, 5 s at 2 m/s² to 10 m/s, then straights of 30 s and right turns of 90° in 6 s.
+    let motion = |t: f64| -> (f64, f64) {
+        match t {
+            t if t < 10.0 => (0.0, 0.0),
+            t if t < 15.0 => (2.0, 0.0),
+            t if (t - 15.0) % 40.0 >= 30.0 && (t - 15.0) % 40.0 < 36.0 => (0.0, 15f64.to_radians()),
+            _ => (0.0, 0.0),
+        }
+    };
+    let (mut heading, mut speed) = (120f64.to_radians(), 0.0);
+    let (mut north, mut east) = (0.0, 0.0);
+    let (mut imu, mut gnss) = (String::new(), String::new());
+    let mut truth = Vec::new();
+    let t0 = 456_300.0; // seconds of the GPS week, as the toolboxes' files give them
+    for k in 0..(seconds * rate_hz) as usize {
+        let t = k as f64 * dt;
+        if k % rate_hz as usize == 0 {
+            let enu = Vector3::new(
+                east + fix_noise.sample(&mut rng),
+                north + fix_noise.sample(&mut rng),
+                0.0,
+            );
+            let p = geodetic_at(&origin, &enu);
+            writeln!(
+                gnss,
+                "{:.3} {:.9} {:.9} {:.3} {fix_sigma_m} {fix_sigma_m} {}",
+                t0 + t,
+                p.lat_deg,
+                p.lon_deg,
+                p.alt_m,
+                2.0 * fix_sigma_m
+            )
+            .unwrap();
+        }
+        let (accel, yaw_rate) = motion(t);
+        // FRD body: forward acceleration and the centripetal one to the right; z reads −g.
+        let f = Vector3::new(accel, speed * yaw_rate, -g) + accel_bias;
+        let w = Vector3::new(0.0, 0.0, yaw_rate) + gyro_bias;
+        let dtheta = (w + Vector3::from_fn(|_, _| gyro_noise.sample(&mut rng))) * dt;
+        let dvel = (f + Vector3::from_fn(|_, _| accel_noise.sample(&mut rng))) * dt;
+        writeln!(
+            imu,
+            "{:.3} {:.10e} {:.10e} {:.10e} {:.10e} {:.10e} {:.10e}",
+            t0 + t + dt,
+            dtheta.x,
+            dtheta.y,
+            dtheta.z,
+            dvel.x,
+            dvel.y,
+            dvel.z
+        )
+        .unwrap();
+        heading += yaw_rate * dt;
+        north += speed * heading.cos() * dt + 0.5 * accel * heading.cos() * dt * dt;
+        east += speed * heading.sin() * dt + 0.5 * accel * heading.sin() * dt * dt;
+        speed += accel * dt;
+        truth.push((t + dt, east, north, heading.to_degrees().rem_euclid(360.0)));
+    }
+    std::fs::write(dir.path().join("imu.txt"), imu).unwrap();
+    std::fs::write(dir.path().join("gnss.txt"), gnss).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lowcost-ins"))
+        .current_dir(dir.path())
+        .args([
+            "import",
+            "imu.txt",
+            "--columns",
+            "time=1:s,gyro=2..4:rad,accel=5..7:m/s,frame=frd,skip=0",
+            "--gps",
+            "gnss.txt",
+            "--save",
+            "run.rrd",
+            "--export",
+            "run.csv",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    let text = std::fs::read_to_string(dir.path().join("run.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (t, e, n, h, hs) = (
+        col("t_s"),
+        col("filter_pos_e_m"),
+        col("filter_pos_n_m"),
+        col("filter_heading_deg"),
+        col("filter_heading_sigma_deg"),
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    // The navigation's origin is the first fix, which lies off the true start by its noise.
+    let first_fix_enu = {
+        let first = std::fs::read_to_string(dir.path().join("gnss.txt")).unwrap();
+        let v: Vec<f64> = first
+            .lines()
+            .next()
+            .unwrap()
+            .split(' ')
+            .map(|x| x.parse().unwrap())
+            .collect();
+        lowcost_ins::geodesy::enu_about(
+            &origin,
+            &Geodetic {
+                lat_deg: v[1],
+                lon_deg: v[2],
+                alt_m: v[3],
+            },
+        )
+    };
+    let (mut sq, mut count) = (0.0, 0);
+    for r in &rows {
+        let k = ((r[t] * rate_hz).round() as usize).clamp(1, truth.len()) - 1;
+        let (_, te, tn, th) = truth[k];
+        if (1.5..9.0).contains(&r[t]) {
+            // Parked, after Initialize (1 s): the heading is unknown and says so.
+            assert!(r[hs] > 100.0, "heading σ {} at {} s", r[hs], r[t]);
+        }
+        if r[t] >= 30.0 {
+            let (de, dn) = (r[e] - (te - first_fix_enu.x), r[n] - (tn - first_fix_enu.y));
+            sq += de * de + dn * dn;
+            count += 1;
+            let dh = (r[h] - th + 180.0).rem_euclid(360.0) - 180.0;
+            assert!(dh.abs() < 3.0, "heading {} vs {th} at {} s", r[h], r[t]);
+        }
+    }
+    let rms = (sq / count as f64).sqrt();
+    // The fixes' own horizontal noise is 0.71 m RMS (0.5 m per axis).
+    assert!(rms < 0.71, "position RMS {rms:.2} m");
+}

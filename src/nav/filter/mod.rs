@@ -249,9 +249,19 @@ struct GpsState {
     refusal_reported: [bool; 4],
     /// The last fix's horizontal velocity and its time, s.
     last_velocity: Option<(f64, nalgebra::Vector2<f64>)>,
-    /// The last fix without a velocity: time (s), position (world, m), horizontal σ (m), for
-    /// the course between fixes.
-    last_position: Option<(f64, Vector3<f64>, f64)>,
+    /// The last fixes without a velocity, oldest first, for the course between them.
+    recent_positions: [Option<PositionFix>; 4],
+}
+
+/// A fix without a velocity, kept for the course over ground between fixes.
+#[derive(Debug, Clone, Copy)]
+struct PositionFix {
+    t_s: f64,
+    position_world_m: Vector3<f64>,
+    /// Horizontal 1 σ, m.
+    sigma_m: f64,
+    /// The filter's heading at the fix (only its change since matters), rad.
+    heading_rad: f64,
 }
 
 impl GpsState {
@@ -266,6 +276,10 @@ impl GpsState {
 
 /// The interval between two position fixes whose course may give the heading, s.
 const COURSE_FROM_FIXES_S: (f64, f64) = (0.2, 2.0);
+/// The largest σ of a course between fixes that is taken for the heading, rad.
+const COURSE_FROM_FIXES_MAX_SIGMA_RAD: f64 = 3.0 * std::f64::consts::PI / 180.0;
+/// The most the heading may turn (by the gyros) between the two fixes of a course, rad.
+const COURSE_FROM_FIXES_STRAIGHT_RAD: f64 = 1.0 * std::f64::consts::PI / 180.0;
 
 /// What the plumb line's horizontal part may show beyond the tilt's 3σ in a GPS run, m/s²:
 /// three times the low-passed noise of a consumer accelerometer (≈ 0.03 m/s² over 2 s) plus
@@ -1072,12 +1086,16 @@ impl Filter {
         }
     }
 
-    /// A receiver (or a file) that gives positions only: the course over ground from this fix
-    /// and the last, for a heading nothing else gave (σ above `course_heading_above_sigma_rad`).
-    /// Used only where the displacement outweighs the fixes' noise — √(σ₁² + σ₂²)/|Δp| at most
-    /// that same σ, 16 σ apart for 5° — and the fixes lie within `COURSE_FROM_FIXES_S` (a car
-    /// turns within seconds; RTK's centimetres give a course at walking pace, 3 m fixes only
-    /// 70 m apart).
+    /// A receiver (or a file) that gives positions only: the course over ground from an earlier
+    /// fix to this one, for a heading nothing else gave (unknown, or σ above
+    /// `course_heading_above_sigma_rad`). Taken only where it is good enough to end the search
+    /// — √(σ₁² + σ₂²)/|Δp| ≤ `COURSE_FROM_FIXES_MAX_SIGMA_RAD`, which with the 3° the course
+    /// adds leaves the heading σ below the 5° that asks for a course, so it is taken once, not
+    /// at every fix — over `COURSE_FROM_FIXES_S` while the gyros saw the heading keep within
+    /// `COURSE_FROM_FIXES_STRAIGHT_RAD`: a chord's direction is the heading only on a straight
+    /// line (a car turning at 15 °/s points 15° away from the chord of the last two seconds).
+    /// RTK's centimetres give a course at walking pace, 0.5 m fixes at 7 m/s, 3 m fixes hardly
+    /// ever (their receivers send a velocity).
     fn course_from_fixes(
         &mut self,
         t_s: f64,
@@ -1085,21 +1103,53 @@ impl Filter {
         sigma_m: f64,
         events: &mut Vec<FilterEvent>,
     ) {
-        if let Some((t0, p0, sigma0_m)) = self.gps.last_position {
-            let dt = t_s - t0;
-            let d = (position_world_m - p0).xy();
-            let gs = self.settings.gps;
-            let course_sigma = (sigma_m.powi(2) + sigma0_m.powi(2)).sqrt() / d.norm().max(1e-9);
-            let heading_sigma = self.p[(ATT + 2, ATT + 2)].max(0.0).sqrt();
-            if (COURSE_FROM_FIXES_S.0..=COURSE_FROM_FIXES_S.1).contains(&dt)
-                && d.norm() / dt >= gs.course_heading_min_speed_m_s
-                && course_sigma <= gs.course_heading_above_sigma_rad
-                && heading_sigma > gs.course_heading_above_sigma_rad
-            {
-                self.heading_from_course(&(d / dt), course_sigma, events);
+        let heading_rad =
+            crate::attitude::EulerAngles::from_quaternion(&self.world_from_body).heading_rad;
+        let heading_sigma = self.p[(ATT + 2, ATT + 2)].max(0.0).sqrt();
+        let gs = self.settings.gps;
+        let wanted = !self.heading_known || heading_sigma > gs.course_heading_above_sigma_rad;
+        let chord = self.gps.recent_positions.iter().flatten().find(|f| {
+            let dt = t_s - f.t_s;
+            let d = (position_world_m - f.position_world_m).xy().norm();
+            let course_sigma = (sigma_m.powi(2) + f.sigma_m.powi(2)).sqrt() / d.max(1e-9);
+            (COURSE_FROM_FIXES_S.0..=COURSE_FROM_FIXES_S.1).contains(&dt)
+                && d / dt >= gs.course_heading_min_speed_m_s
+                && course_sigma <= COURSE_FROM_FIXES_MAX_SIGMA_RAD
+                && crate::attitude::wrap_pi(heading_rad - f.heading_rad).abs()
+                    <= COURSE_FROM_FIXES_STRAIGHT_RAD
+        });
+        if let (true, Some(f)) = (wanted, chord.copied()) {
+            let dt = t_s - f.t_s;
+            let d = (position_world_m - f.position_world_m).xy();
+            let course_sigma = (sigma_m.powi(2) + f.sigma_m.powi(2)).sqrt() / d.norm();
+            let was_known = self.heading_known;
+            let v_en = d / dt;
+            self.heading_from_course(&v_en, course_sigma, events);
+            if !was_known {
+                // The velocity was integrated along a heading nobody knew, and the fixes only
+                // held it loosely: take the chord's instead, which lags the board by half the
+                // interval's velocity change.
+                let accel_m_s2 = self.previous.map_or(0.0, |(_, a, _)| a.xy().norm());
+                let lag_m_s = accel_m_s2 * dt / 2.0;
+                let var = (sigma_m.powi(2) + f.sigma_m.powi(2)) / (dt * dt) + lag_m_s.powi(2);
+                self.reset_block(
+                    VEL,
+                    &Vector3::new(v_en.x, v_en.y, self.translation.velocity_world_m_s.z),
+                    &Vector3::new(var, var, 0.0),
+                    [true, true, false],
+                );
             }
         }
-        self.gps.last_position = Some((t_s, *position_world_m, sigma_m));
+        // Oldest first: the longest chord is tried first.
+        let recent = &mut self.gps.recent_positions;
+        recent.rotate_left(1);
+        recent[recent.len() - 1] = Some(PositionFix {
+            t_s,
+            position_world_m: *position_world_m,
+            sigma_m,
+            heading_rad: crate::attitude::EulerAngles::from_quaternion(&self.world_from_body)
+                .heading_rad,
+        });
     }
 
     /// Turn the attitude about the world's up so that the long axis (body y) points along the
