@@ -426,6 +426,22 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
     line("horizontal position RMS", &|r| r.position_rms_m, "m", 1.5)?;
     line("tilt RMS", &|r| r.tilt_rms_deg, "°", 0.3)?;
     line("heading RMS", &|r| r.heading_rms_deg, "°", 1.0)?;
+    // A car is what the non-holonomic constraint is for: the same runs with it (`--nhc on`),
+    // where the body's zero sideways velocity ties the heading to the GPS velocity's course
+    // on the straights too, not only in the turns.
+    let with_nhc = drive::over_seeds(board, seeds, false, true)?;
+    let line_nhc = |name: &str,
+                    f: &dyn Fn(&drive::DriveResult) -> [f64; 2],
+                    unit: &str,
+                    target: f64|
+     -> std::io::Result<()> {
+        let v = [0, 1].map(|k| with_nhc.iter().map(|r| f(r)[k]).collect::<Vec<_>>());
+        target_line(name, &v, unit, "", target)
+    };
+    outln!("  with the non-holonomic constraint (--nhc on):")?;
+    line_nhc("  horizontal position RMS", &|r| r.position_rms_m, "m", 1.5)?;
+    line_nhc("  tilt RMS", &|r| r.tilt_rms_deg, "°", 0.3)?;
+    line_nhc("  heading RMS", &|r| r.heading_rms_deg, "°", 1.0)?;
     outln!(
         "\nGPS outage {:.0}–{:.0} s, horizontal error into it, 95th percentile [worst] over the seeds",
         drive::OUTAGE_S.0,
