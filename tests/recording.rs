@@ -248,7 +248,7 @@ fn cockpit_and_3d_are_logged_at_display_rate_with_a_stored_layout() {
         rec.entity(paths::COMPASS_READOUT)
             .texts
             .iter()
-            .any(|t| t == "HDG 090°")
+            .any(|t| t.starts_with("HDG 090°"))
     );
     assert!(
         rec.blueprint_messages > 0,

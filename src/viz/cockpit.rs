@@ -356,16 +356,26 @@ pub fn compass_card() -> Layer {
     layer
 }
 
-/// The numeric heading below the compass.
-pub fn compass_readout(heading_deg: f64) -> Layer {
+/// A heading σ from which the readout says the heading is not known, °: a quarter turn (an
+/// unknown one is 104°, a uniform direction's σ); the card still turns with the gyros.
+pub const HEADING_UNKNOWN_SIGMA_DEG: f64 = 90.0;
+/// A heading σ from which the readout gives it, °: below it the number speaks for itself.
+pub const HEADING_SIGMA_SHOWN_DEG: f64 = 5.0;
+
+/// The numeric heading below the compass, with its σ where that is large (`sigma_deg`: the
+/// mode's heading σ, None for a mode without one).
+pub fn compass_readout(heading_deg: f64, sigma_deg: Option<f64>) -> Layer {
+    let degrees = heading_deg.rem_euclid(360.0).round() % 360.0;
+    let text = match sigma_deg {
+        Some(s) if s >= HEADING_UNKNOWN_SIGMA_DEG => "HDG unknown".to_string(),
+        Some(s) if s >= HEADING_SIGMA_SHOWN_DEG => format!("HDG {degrees:03.0}° ±{s:.0}°"),
+        _ => format!("HDG {degrees:03.0}°"),
+    };
     Layer {
         strips: Vec::new(),
         labels: vec![Label {
             at: [0.0, -COMPASS_RADIUS - 17.0],
-            text: format!(
-                "HDG {:03.0}°",
-                heading_deg.rem_euclid(360.0).round() % 360.0
-            ),
+            text,
             rgba: WHITE_RGBA,
         }],
     }
@@ -479,9 +489,17 @@ mod tests {
         // Flying 030°: the "3" is at the top.
         let three = turn_card_point(card.labels.iter().find(|l| l.text == "3").unwrap().at, 30.0);
         assert!(three[0].abs() < 1e-9 && three[1] > 0.0);
-        assert_eq!(compass_readout(90.0).labels[0].text, "HDG 090°");
-        assert_eq!(compass_readout(359.7).labels[0].text, "HDG 000°");
-        assert_eq!(compass_readout(-45.0).labels[0].text, "HDG 315°");
+        assert_eq!(compass_readout(90.0, None).labels[0].text, "HDG 090°");
+        assert_eq!(compass_readout(359.7, Some(2.0)).labels[0].text, "HDG 000°");
+        assert_eq!(compass_readout(-45.0, None).labels[0].text, "HDG 315°");
+        assert_eq!(
+            compass_readout(120.0, Some(12.4)).labels[0].text,
+            "HDG 120° ±12°"
+        );
+        assert_eq!(
+            compass_readout(0.0, Some(103.9)).labels[0].text,
+            "HDG unknown"
+        );
     }
 
     #[test]

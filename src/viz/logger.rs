@@ -490,13 +490,18 @@ impl RerunLogger {
         let bank_deg = cockpit_solution.angles.bank_rad.to_degrees();
         let pitch_deg = cockpit_solution.angles.pitch_rad.to_degrees();
         let heading_deg = cockpit_solution.angles.compass_heading_deg();
+        let heading_sigma_deg = cockpit_solution
+            .sigma
+            .map(|s| s.attitude_world_rad.z.to_degrees());
         let fill = cockpit::horizon_fill(bank_deg, pitch_deg);
         self.horizon_sky.push(t_s, &fill.sky);
         self.horizon_ground.push(t_s, &fill.ground);
         self.horizon_symbols
             .push(t_s, &cockpit::horizon_symbology(bank_deg, pitch_deg));
-        self.compass_readout
-            .push(t_s, &cockpit::compass_readout(heading_deg));
+        self.compass_readout.push(
+            t_s,
+            &cockpit::compass_readout(heading_deg, heading_sigma_deg),
+        );
         // The card turns anticlockwise in the y-up instrument frame; the y flip to Rerun's y-down
         // frame turns that into a rotation by the opposite angle about z.
         let card = UnitQuaternion::from_axis_angle(
