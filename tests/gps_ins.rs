@@ -282,8 +282,16 @@ fn a_toolbox_data_set_of_increments_and_positions_only_navigates_from_an_unknown
             let (de, dn) = (r[e] - (te - first_fix_enu.x), r[n] - (tn - first_fix_enu.y));
             sq += de * de + dn * dn;
             count += 1;
+            // Within its σ from the course on, and within 3° once the turns have shown it.
             let dh = (r[h] - th + 180.0).rem_euclid(360.0) - 180.0;
-            assert!(dh.abs() < 3.0, "heading {} vs {th} at {} s", r[h], r[t]);
+            let bound = if r[t] >= 60.0 { 3.0 } else { 3.0 * r[hs] };
+            assert!(
+                dh.abs() < bound,
+                "heading {} vs {th} (σ {}) at {} s",
+                r[h],
+                r[hs],
+                r[t]
+            );
         }
     }
     let rms = (sq / count as f64).sqrt();

@@ -250,7 +250,7 @@ struct GpsState {
     /// The last fix's horizontal velocity and its time, s.
     last_velocity: Option<(f64, nalgebra::Vector2<f64>)>,
     /// The last fixes without a velocity, oldest first, for the course between them.
-    recent_positions: [Option<PositionFix>; 4],
+    recent_positions: [Option<PositionFix>; COURSE_FIXES_KEPT],
 }
 
 /// A fix without a velocity, kept for the course over ground between fixes.
@@ -275,9 +275,13 @@ impl GpsState {
 }
 
 /// The interval between two position fixes whose course may give the heading, s.
-const COURSE_FROM_FIXES_S: (f64, f64) = (0.2, 2.0);
+const COURSE_FROM_FIXES_S: (f64, f64) = (0.2, 10.0);
+/// Fixes kept for the courses between them, one per `COURSE_FIX_SPACING_S` at most: the last
+/// ten seconds' at any fix rate.
+const COURSE_FIXES_KEPT: usize = 21;
+const COURSE_FIX_SPACING_S: f64 = 0.5;
 /// The largest σ of a course between fixes that is taken for the heading, rad.
-const COURSE_FROM_FIXES_MAX_SIGMA_RAD: f64 = 3.0 * std::f64::consts::PI / 180.0;
+const COURSE_FROM_FIXES_MAX_SIGMA_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
 /// The most the heading may turn (by the gyros) between the two fixes of a course, rad.
 const COURSE_FROM_FIXES_STRAIGHT_RAD: f64 = 1.0 * std::f64::consts::PI / 180.0;
 
@@ -1094,8 +1098,9 @@ impl Filter {
     /// at every fix — over `COURSE_FROM_FIXES_S` while the gyros saw the heading keep within
     /// `COURSE_FROM_FIXES_STRAIGHT_RAD`: a chord's direction is the heading only on a straight
     /// line (a car turning at 15 °/s points 15° away from the chord of the last two seconds).
-    /// RTK's centimetres give a course at walking pace, 0.5 m fixes at 7 m/s, 3 m fixes hardly
-    /// ever (their receivers send a velocity).
+    /// The longest such chord is taken: RTK's centimetres give a course at walking pace within
+    /// a second, 0.5 m fixes at 10 m/s within 4 s, 2 m fixes at 15 m/s within 10 s of a
+    /// straight road, worse fixes hardly (their receivers send a velocity, used instead).
     fn course_from_fixes(
         &mut self,
         t_s: f64,
@@ -1142,6 +1147,9 @@ impl Filter {
         }
         // Oldest first: the longest chord is tried first.
         let recent = &mut self.gps.recent_positions;
+        if recent[recent.len() - 1].is_some_and(|f| t_s - f.t_s < COURSE_FIX_SPACING_S) {
+            return;
+        }
         recent.rotate_left(1);
         recent[recent.len() - 1] = Some(PositionFix {
             t_s,
@@ -1172,6 +1180,10 @@ impl Filter {
         // A heading (clockwise from north) grows by a turn about −up.
         let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -correction);
         self.world_from_body = turn * self.world_from_body;
+        // The headings kept with the fixes turn with it (only their changes are compared).
+        for f in self.gps.recent_positions.iter_mut().flatten() {
+            f.heading_rad = crate::attitude::wrap_pi(f.heading_rad + correction);
+        }
         self.plumb.force_world = turn * self.plumb.force_world;
         self.plumb.world_from_body =
             turn.to_rotation_matrix().into_inner() * self.plumb.world_from_body;
