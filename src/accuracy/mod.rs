@@ -415,33 +415,25 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         drive::SETTLE_S
     )?;
     let runs = drive::over_seeds(board, seeds, false, false)?;
-    let line = |name: &str,
-                f: &dyn Fn(&drive::DriveResult) -> [f64; 2],
-                unit: &str,
-                target: f64|
-     -> std::io::Result<()> {
-        let v = [0, 1].map(|k| runs.iter().map(|r| f(r)[k]).collect::<Vec<_>>());
-        target_line(name, &v, unit, "", target)
-    };
-    line("horizontal position RMS", &|r| r.position_rms_m, "m", 1.5)?;
-    line("tilt RMS", &|r| r.tilt_rms_deg, "°", 0.3)?;
-    line("heading RMS", &|r| r.heading_rms_deg, "°", 1.0)?;
     // A car is what the non-holonomic constraint is for: the same runs with it (`--nhc on`),
     // where the body's zero sideways velocity ties the heading to the GPS velocity's course
     // on the straights too, not only in the turns.
     let with_nhc = drive::over_seeds(board, seeds, false, true)?;
-    let line_nhc = |name: &str,
-                    f: &dyn Fn(&drive::DriveResult) -> [f64; 2],
-                    unit: &str,
-                    target: f64|
-     -> std::io::Result<()> {
-        let v = [0, 1].map(|k| with_nhc.iter().map(|r| f(r)[k]).collect::<Vec<_>>());
-        target_line(name, &v, unit, "", target)
-    };
-    outln!("  with the non-holonomic constraint (--nhc on):")?;
-    line_nhc("  horizontal position RMS", &|r| r.position_rms_m, "m", 1.5)?;
-    line_nhc("  tilt RMS", &|r| r.tilt_rms_deg, "°", 0.3)?;
-    line_nhc("  heading RMS", &|r| r.heading_rms_deg, "°", 1.0)?;
+    type Readout = fn(&drive::DriveResult) -> [f64; 2];
+    let readouts: [(&str, Readout, &str, f64); 3] = [
+        ("horizontal position RMS", |r| r.position_rms_m, "m", 1.5),
+        ("tilt RMS", |r| r.tilt_rms_deg, "°", 0.3),
+        ("heading RMS", |r| r.heading_rms_deg, "°", 1.0),
+    ];
+    for (indent, runs) in [("", &runs), ("  ", &with_nhc)] {
+        if !indent.is_empty() {
+            outln!("  with the non-holonomic constraint (--nhc on):")?;
+        }
+        for (name, pick, unit, target) in readouts {
+            let v = [0, 1].map(|k| runs.iter().map(|r| pick(r)[k]).collect::<Vec<_>>());
+            target_line(&format!("{indent}{name}"), &v, unit, "", target)?;
+        }
+    }
     outln!(
         "\nGPS outage {:.0}–{:.0} s, horizontal error into it, 95th percentile [worst] over the seeds",
         drive::OUTAGE_S.0,

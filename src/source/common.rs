@@ -163,10 +163,14 @@ pub(crate) mod testing {
     }
 
     pub(crate) fn fixes(items: &[SourceItem]) -> Vec<GpsFix> {
+        fix_refs(items).into_iter().cloned().collect()
+    }
+
+    pub(crate) fn fix_refs(items: &[SourceItem]) -> Vec<&GpsFix> {
         items
             .iter()
             .filter_map(|i| match i {
-                SourceItem::Gps(f) => Some((**f).clone()),
+                SourceItem::Gps(f) => Some(f.as_ref()),
                 _ => None,
             })
             .collect()

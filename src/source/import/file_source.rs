@@ -703,6 +703,14 @@ pub(crate) mod tests {
         items
     }
 
+    /// `imu.csv`: a board at rest, 100 Hz from 100 s, time in s, rates in °/s, g.
+    fn still_log(dir: &tempfile::TempDir, samples: usize) -> PathBuf {
+        let text: String = (0..samples)
+            .map(|k| format!("{:.2},0,0,0,0,0,1\n", 100.0 + k as f64 * 0.01))
+            .collect();
+        write(dir, "imu.csv", &text)
+    }
+
     fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {
         let p = dir.path().join(name);
         std::fs::write(&p, text).unwrap();
@@ -956,11 +964,7 @@ pub(crate) mod tests {
     #[test]
     fn a_separate_gps_file_is_merged_in_by_time_with_its_sigmas() {
         let dir = tempfile::tempdir().unwrap();
-        let mut text = String::new();
-        for k in 0..300 {
-            text.push_str(&format!("{:.2},0,0,0,0,0,1\n", 100.0 + k as f64 * 0.01));
-        }
-        let log = write(&dir, "imu.csv", &text);
+        let log = still_log(&dir, 300);
         let gps = write(
             &dir,
             "gnss.txt",
@@ -974,13 +978,7 @@ pub(crate) mod tests {
             .with_gps_file(&gps)
             .unwrap();
         let items = drain(&mut src);
-        let fixes: Vec<&GpsFix> = items
-            .iter()
-            .filter_map(|i| match i {
-                SourceItem::Gps(f) => Some(f.as_ref()),
-                _ => None,
-            })
-            .collect();
+        let fixes = crate::source::common::testing::fix_refs(&items);
         assert_eq!(fixes.len(), 3);
         // On the IMU's own timeline (its first sample at 0 s), between the samples around it.
         assert!((fixes[1].t_s - 1.5).abs() < 0.011, "{}", fixes[1].t_s);
@@ -1069,11 +1067,7 @@ pub(crate) mod tests {
     fn a_gps_files_placeholder_is_no_fix_and_its_first_real_fix_is_the_origin() {
         // A receiver prints 0°, 0° before its first fix; then fixes 30 m east of each other.
         let dir = tempfile::tempdir().unwrap();
-        let mut text = String::new();
-        for k in 0..400 {
-            text.push_str(&format!("{:.2},0,0,0,0,0,1\n", 100.0 + k as f64 * 0.01));
-        }
-        let log = write(&dir, "imu.csv", &text);
+        let log = still_log(&dir, 400);
         let start = Geodetic {
             lat_deg: -33.9,
             lon_deg: 151.2,
@@ -1094,13 +1088,7 @@ pub(crate) mod tests {
             .with_gps_file(&gps)
             .unwrap();
         let items = drain(&mut src);
-        let fixes: Vec<&GpsFix> = items
-            .iter()
-            .filter_map(|i| match i {
-                SourceItem::Gps(f) => Some(f.as_ref()),
-                _ => None,
-            })
-            .collect();
+        let fixes = crate::source::common::testing::fix_refs(&items);
         assert_eq!(fixes.len(), 3);
         assert_eq!(fixes[0].position, None);
         let placed = place(&fixes);
@@ -1134,13 +1122,7 @@ pub(crate) mod tests {
         let p = write(&dir, "gps.csv", &text);
         let spec = custom("time=1:s,gyro=2..4:deg/s,accel=5..7:g,gps=8..10,gps_acc=2.5");
         let items = drain(&mut ImportSource::open(&p, &spec).unwrap());
-        let fixes: Vec<&GpsFix> = items
-            .iter()
-            .filter_map(|i| match i {
-                SourceItem::Gps(f) => Some(f.as_ref()),
-                _ => None,
-            })
-            .collect();
+        let fixes = crate::source::common::testing::fix_refs(&items);
         assert_eq!(fixes.len(), 3);
         // The columns' own latitude, longitude and height; the navigation's frame puts the
         // first at its origin and the others at their ENU offset on the WGS-84 ellipsoid, as

@@ -173,7 +173,7 @@ fn read_fixes(time_path: &Path, gps_path: &Path) -> Result<(Vec<FileFix>, u64)> 
 
 #[cfg(test)]
 mod tests {
-    use crate::sample::{GpsFix, SourceItem};
+    use crate::sample::SourceItem;
     use crate::source::Source;
     use crate::source::import::EventLevel;
     use crate::source::import::file_source::ImportSource;
@@ -357,13 +357,7 @@ mod tests {
 
     /// The fixes' times and where the navigation places them (about the first).
     fn fixes(items: &[SourceItem]) -> Vec<(f64, Vector3<f64>)> {
-        let fixes: Vec<&GpsFix> = items
-            .iter()
-            .filter_map(|i| match i {
-                SourceItem::Gps(f) => Some(f.as_ref()),
-                _ => None,
-            })
-            .collect();
+        let fixes = crate::source::common::testing::fix_refs(items);
         let world = crate::nav::frame::placed(fixes.iter().copied());
         fixes
             .iter()
