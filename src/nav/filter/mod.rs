@@ -113,6 +113,14 @@ pub enum HeadingStart {
 /// has σ = π/√3 (104°).
 pub const UNKNOWN_HEADING_SIGMA_RAD: f64 = std::f64::consts::PI / 1.732_050_807_568_877_2;
 
+/// The smallest ranges of MEMS IMUs (±2 g, ±125 °/s: BMI160, ICM-42688, LSM6DSO): a reading
+/// beyond them can be a clipped one of any IMU, one within them cannot be the rail of one.
+const SMALLEST_ACCEL_RANGE_M_S2: f64 = 1.95 * STANDARD_GRAVITY_M_S2;
+const SMALLEST_GYRO_RANGE_RAD_S: f64 = 122.0 * std::f64::consts::PI / 180.0;
+/// Equal readings in a row at a channel's peak that mark it clipped: three — a live reading
+/// beyond 2 g or 125 °/s changes from sample to sample by far more than its resolution.
+const CLIPPED_REPEATS: u32 = 3;
+
 /// A channel that keeps one exact value this long is stuck: sensor noise makes every live
 /// channel change within a few samples, even at a 12-bit converter's resolution.
 pub const STUCK_S: f64 = 2.0;
@@ -226,6 +234,10 @@ pub struct Filter {
     /// Stuck-channel watch: last value and since when it has not changed.
     last_values: [f64; 6],
     unchanged_since_s: [f64; 6],
+    /// Samples in a row that repeated the one before, and the largest |value| so far, per
+    /// channel: a clipped channel where the range is not known.
+    repeats: [u32; 6],
+    peak_abs: [f64; 6],
     stuck_reported: [bool; 6],
     saturation_reported: [bool; 2],
     non_finite_reported: bool,
@@ -322,6 +334,8 @@ impl Filter {
             window_span_s: None,
             last_values: [f64::NAN; 6],
             unchanged_since_s: [0.0; 6],
+            repeats: [0; 6],
+            peak_abs: [0.0; 6],
             stuck_reported: [false; 6],
             saturation_reported: [false; 2],
             non_finite_reported: false,
@@ -639,12 +653,40 @@ impl Filter {
         ];
         // Within 2 % of full scale is at it: the analog chain's offsets shift the rail a little.
         let near = |v: f64, fs: Option<f64>| fs.is_some_and(|fs| v.abs() >= 0.98 * fs);
+        // Where the range is not known (another IMU's log), a clipped channel shows as its
+        // largest value so far, beyond the smallest range any IMU has, read again and again.
+        let mut clipped = [false; 6];
+        for (k, &v) in values.iter().enumerate() {
+            let peak = &mut self.peak_abs[k];
+            *peak = peak.max(v.abs());
+            self.repeats[k] = if v == self.last_values[k] {
+                self.repeats[k].saturating_add(1)
+            } else {
+                0
+            };
+            let range_known = if k < 3 {
+                s.accel_full_scale_m_s2.is_some()
+            } else {
+                s.gyro_full_scale_rad_s.is_some()
+            };
+            let smallest_range = if k < 3 {
+                SMALLEST_ACCEL_RANGE_M_S2
+            } else {
+                SMALLEST_GYRO_RANGE_RAD_S
+            };
+            clipped[k] = !range_known
+                && v.abs() >= smallest_range
+                && v.abs() >= *peak
+                && self.repeats[k] + 1 >= CLIPPED_REPEATS;
+        }
         let sat_accel = values[..3]
             .iter()
-            .any(|&v| near(v, s.accel_full_scale_m_s2));
+            .any(|&v| near(v, s.accel_full_scale_m_s2))
+            || clipped[..3].contains(&true);
         let sat_gyro = values[3..]
             .iter()
-            .any(|&v| near(v, s.gyro_full_scale_rad_s));
+            .any(|&v| near(v, s.gyro_full_scale_rad_s))
+            || clipped[3..].contains(&true);
         for (k, sat) in [sat_accel, sat_gyro].into_iter().enumerate() {
             if sat && !self.saturation_reported[k] {
                 self.saturation_reported[k] = true;
@@ -1506,6 +1548,44 @@ mod tests {
             d.aids[AidKind::ZeroRate.index()].status,
             AidStatus::RejectedSensorFault
         );
+    }
+
+    /// An IMU whose range the filter does not know: a swing faster than its gyro's range
+    /// reads the rail again and again — reported as saturated and its epochs refused — while a
+    /// fast swing within the range (its readings changing) is not.
+    #[test]
+    fn a_clipped_channel_of_an_unknown_range_is_found_from_its_repeated_peak() {
+        let truth = UnitQuaternion::identity();
+        let swing = |clip: Option<f64>| {
+            let (mut f, mut t) = aligned(&truth, FilterSettings::for_unknown_imu());
+            let mut ev = Vec::new();
+            let mut faults = 0;
+            for k in 0..60 {
+                // Up to 600 °/s about z and back, as a swung foot.
+                let rate = 600f64.to_radians() * (std::f64::consts::PI * k as f64 / 60.0).sin();
+                let read = clip.map_or(rate, |c| rate.min(c));
+                // (The helper's jitter stays on the other channels; a rail is exact.)
+                let mut s = sample(t, &truth, Vector3::zeros());
+                s.gyro_body_rad_s.z = read;
+                f.process(&s, &mut ev);
+                faults += usize::from(f.diagnostics().epoch && f.diagnostics().sensor_fault);
+                t += 0.01;
+            }
+            (ev, faults)
+        };
+        let (ev, faults) = swing(Some(500f64.to_radians()));
+        assert!(
+            ev.contains(&FilterEvent::Saturated { gyro: true }),
+            "{ev:?}"
+        );
+        assert!(faults > 0);
+        let (ev, faults) = swing(None);
+        assert!(
+            !ev.iter()
+                .any(|e| matches!(e, FilterEvent::Saturated { .. })),
+            "{ev:?}"
+        );
+        assert_eq!(faults, 0);
     }
 
     #[test]
