@@ -13,7 +13,7 @@
 //! | `gyro_bias_x_deg_s, …_y_, …_z_` | the gyro bias the levelling has estimated and subtracts (after Null), body frame, °/s |
 //! | `accel_x_m_s2, …` `gyro_x_deg_s, …` | the corrected sensor readings in the body frame |
 //! | `feedback, initialized` | 1/0: levelling on; velocity and position running |
-//! | `filter_…` | with the filter running: the same solution from the filter (`filter_qw` … `filter_gyro_bias_z_deg_s`), its accelerometer bias (`filter_accel_bias_x_m_s2`, …), 1 σ of tilt, heading and position (`filter_tilt_sigma_deg`, `filter_heading_sigma_deg`, `filter_pos_sigma_e_m`, …), `filter_at_rest` and `filter_initialized` (1/0) |
+//! | `filter_…` | with the filter running: the same solution from the filter (`filter_qw` … `filter_gyro_bias_z_deg_s`), its accelerometer bias (`filter_accel_bias_x_m_s2`, …), 1 σ of tilt, heading and position (`filter_tilt_sigma_deg`, `filter_heading_sigma_deg`, `filter_pos_sigma_e_m`, …), `filter_at_rest` and `filter_initialized` (1/0), and its position on the Earth, `filter_lat_deg, filter_lon_deg, filter_height_m` (WGS-84 latitude, longitude and ellipsoidal height; NaN until a GPS fix has placed the world) |
 //!
 //! The columns without a prefix are the seed's levelling (the mode of 2000), those with
 //! `filter_` the Kalman filter's, side by side on the same records (one file, columns per
@@ -21,6 +21,7 @@
 //! filter's columns are NaN before it starts. Values are written with Rust's shortest
 //! round-trip formatting, so nothing is lost to printing.
 
+use crate::geodesy::{Geodetic, geodetic_at};
 use crate::nav::solution::Solution;
 use crate::nav::{FilterState, NavState};
 use crate::output::NavRecord;
@@ -115,6 +116,14 @@ const FILTER_EXTRA: [Column<FilterState>; 10] = [
     ("filter_initialized", |_| 1.0),
 ];
 
+/// The filter's position on the Earth, after its own columns: what a GNSS/INS data set's
+/// reference trajectory gives (latitude, longitude, height), to compare with it directly.
+const FILTER_GEODETIC: [Column<Geodetic>; 3] = [
+    ("filter_lat_deg", |g| g.lat_deg),
+    ("filter_lon_deg", |g| g.lon_deg),
+    ("filter_height_m", |g| g.alt_m),
+];
+
 /// The header line: `t_s`, the levelling's solution and the readings, then — with the filter
 /// running — the filter's solution (prefixed `filter_`) and its own columns.
 pub fn header(with_filter: bool) -> String {
@@ -125,6 +134,7 @@ pub fn header(with_filter: bool) -> String {
     if with_filter {
         names.extend(SOLUTION.iter().map(|c| format!("filter_{}", c.0)));
         names.extend(FILTER_EXTRA.iter().map(|c| c.0.to_string()));
+        names.extend(FILTER_GEODETIC.iter().map(|c| c.0.to_string()));
     }
     names.join(",")
 }
@@ -195,11 +205,19 @@ impl NavExport {
                 Some(f) => {
                     values.extend(SOLUTION.iter().map(|c| (c.1)(&f.solution)));
                     values.extend(FILTER_EXTRA.iter().map(|c| (c.1)(f)));
+                    match s.origin {
+                        Some(o) => {
+                            let g = geodetic_at(&o, &f.solution.position_world_m);
+                            values.extend(FILTER_GEODETIC.iter().map(|c| (c.1)(&g)));
+                        }
+                        None => values.extend([f64::NAN; FILTER_GEODETIC.len()]),
+                    }
                 }
                 None => {
                     let numbers = SOLUTION.len() + FILTER_EXTRA.len() - 2;
                     values.extend(std::iter::repeat_n(f64::NAN, numbers));
                     values.extend([0.0, 0.0]);
+                    values.extend([f64::NAN; FILTER_GEODETIC.len()]);
                 }
             }
         }

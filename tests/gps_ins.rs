@@ -297,4 +297,26 @@ fn a_toolbox_data_set_of_increments_and_positions_only_navigates_from_an_unknown
     let rms = (sq / count as f64).sqrt();
     // The fixes' own horizontal noise is 0.71 m RMS (0.5 m per axis).
     assert!(rms < 0.71, "position RMS {rms:.2} m");
+    // The export's latitude and longitude compare with the reference directly, whatever
+    // origin the navigation chose.
+    let (lat, lon, height) = (
+        col("filter_lat_deg"),
+        col("filter_lon_deg"),
+        col("filter_height_m"),
+    );
+    let last = rows.last().unwrap();
+    let at = lowcost_ins::geodesy::enu_about(
+        &origin,
+        &Geodetic {
+            lat_deg: last[lat],
+            lon_deg: last[lon],
+            alt_m: last[height],
+        },
+    );
+    let (_, te, tn, _) = *truth.last().unwrap();
+    let off = ((at.x - te).powi(2) + (at.y - tn).powi(2)).sqrt();
+    assert!(
+        off < 1.5,
+        "the exported lat/lon lie {off:.2} m from the reference"
+    );
 }
