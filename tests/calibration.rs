@@ -259,52 +259,41 @@ fn a_recording_made_on_another_board_refuses_the_calibration() {
         a.to_str().unwrap(),
     ]);
     assert!(ok, "{err}");
+    // A 3 s still recording of one unit (`--seed`, and `--board` where given), and its replay
+    // with the calibration: the replay's stderr, which must be a refusal.
+    let refusal = |name: &str, seed: &str, board: &[&str]| {
+        let rec = dir.join(name);
+        let rec = rec.to_str().unwrap();
+        let still = [
+            "record",
+            rec,
+            "--scenario",
+            "still",
+            "--duration",
+            "3",
+            "--seed",
+            seed,
+        ];
+        let (ok, _, err) = run(&[&still[..], board].concat());
+        assert!(ok, "{err}");
+        let save = dir.join("r.rrd");
+        let (ok, _, err) = run(&[
+            "replay",
+            rec,
+            "--board",
+            a.to_str().unwrap(),
+            "--save",
+            save.to_str().unwrap(),
+        ]);
+        assert!(!ok, "{name} replayed with the calibration: {err}");
+        err
+    };
     // A recording of the consumer IMU, replayed with the seed board's calibration.
-    let rec = dir.join("icm.lcr");
-    let (ok, _, err) = run(&[
-        "record",
-        rec.to_str().unwrap(),
-        "--scenario",
-        "still",
-        "--board",
-        "icm42688",
-        "--duration",
-        "3",
-        "--seed",
-        "2",
-    ]);
-    assert!(ok, "{err}");
-    let (ok, _, err) = run(&[
-        "replay",
-        rec.to_str().unwrap(),
-        "--board",
-        a.to_str().unwrap(),
-        "--save",
-        dir.join("r.rrd").to_str().unwrap(),
-    ]);
-    assert!(!ok && err.contains("another board's calibration"), "{err}");
+    let err = refusal("icm.lcr", "2", &["--board", "icm42688"]);
+    assert!(err.contains("another board's calibration"), "{err}");
     // The same seed board's recording of another unit.
-    let rec = dir.join("seed3.lcr");
-    let (ok, _, err) = run(&[
-        "record",
-        rec.to_str().unwrap(),
-        "--scenario",
-        "still",
-        "--duration",
-        "3",
-        "--seed",
-        "3",
-    ]);
-    assert!(ok, "{err}");
-    let (ok, _, err) = run(&[
-        "replay",
-        rec.to_str().unwrap(),
-        "--board",
-        a.to_str().unwrap(),
-        "--save",
-        dir.join("r.rrd").to_str().unwrap(),
-    ]);
-    assert!(!ok && err.contains("fitted on seed 2"), "{err}");
+    let err = refusal("seed3.lcr", "3", &[]);
+    assert!(err.contains("fitted on seed 2"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -26,16 +26,6 @@ pub enum Channel {
     Temp,
 }
 
-/// The motion channels (all but the temperature), in record order.
-pub const MOTION_CHANNELS: [Channel; 6] = [
-    Channel::Ax,
-    Channel::Ay,
-    Channel::Az,
-    Channel::Wx,
-    Channel::Wy,
-    Channel::Wz,
-];
-
 /// All channels in record order.
 pub const CHANNELS: [Channel; CHANNEL_COUNT] = [
     Channel::Ax,
@@ -46,6 +36,9 @@ pub const CHANNELS: [Channel; CHANNEL_COUNT] = [
     Channel::Wz,
     Channel::Temp,
 ];
+
+/// The motion channels (all but the temperature, which is last), in record order.
+pub const MOTION_CHANNELS: [Channel; 6] = *CHANNELS.first_chunk::<6>().unwrap();
 
 impl Channel {
     /// Position in a record.
