@@ -605,9 +605,9 @@ mod tests {
         let [lev, filt] = r.position_m;
         assert!(filt < 0.05, "filter position {filt} m");
         assert!(lev > 10.0 * filt, "levelling {lev} m vs filter {filt} m");
-        // The target (≤ 0.2°) is the report's over 20 units (0.19°); one unit may sit a little
-        // above it since the accelerometers' bias instability came from Table 5 (5.8 mg).
-        assert!(r.heading_drift_deg[1] < 0.25, "{:?}", r.heading_drift_deg);
+        // The target is ≤ 0.2°; over 20 units the report's median is 0.013°, the worst 0.049°,
+        // since the zero-velocity update leaves the heading alone (0.19° while it moved it).
+        assert!(r.heading_drift_deg[1] < 0.05, "{:?}", r.heading_drift_deg);
         assert!(r.heading_drift_deg[1] < r.heading_drift_deg[0] / 5.0);
         assert!(r.gyro_bias_sigmas.iter().all(|s| s.is_finite()));
     }
@@ -664,7 +664,7 @@ mod tests {
             },
         );
         let mut events = Vec::new();
-        let mut worst_sigma = 0.0f64;
+        let (mut worst_tilt_sigma, mut worst_heading_sigma) = (0.0f64, 0.0f64);
         let mut records = 0u64;
         while let Some(item) = source.next_item().unwrap() {
             match item {
@@ -680,7 +680,9 @@ mod tests {
                         let sg = sol.sigma.unwrap();
                         assert!(sol.world_from_body.coords.iter().all(|v| v.is_finite()));
                         assert!(sol.position_world_m.iter().all(|v| v.is_finite()));
-                        worst_sigma = worst_sigma.max(sg.attitude_world_rad.max());
+                        let att = sg.attitude_world_rad;
+                        worst_tilt_sigma = worst_tilt_sigma.max(att.x.max(att.y));
+                        worst_heading_sigma = worst_heading_sigma.max(att.z);
                     }
                 }
                 _ => {}
@@ -692,11 +694,21 @@ mod tests {
         assert!(p.iter().all(|v| v.is_finite()));
         assert_eq!(*p, p.transpose());
         assert!(p.cholesky().is_some());
-        // The board rests for most of the hour: the attitude σ stays small.
+        // The board rests for most of the hour: the plumb line holds the tilt σ small.
         assert!(
-            worst_sigma.to_degrees() < 10.0,
-            "{}",
-            worst_sigma.to_degrees()
+            worst_tilt_sigma.to_degrees() < 10.0,
+            "tilt σ {}°",
+            worst_tilt_sigma.to_degrees()
+        );
+        // Without a compass nothing at rest tells the heading: its σ grows as the random walk
+        // of the process noise (the scale-factor term on the gyros' noise, 3e-5 rad²/s on
+        // the seed's board: √(3e-5 · 3600) = 19° in the hour) — linearly in variance, never
+        // faster.
+        let walk_deg = (3e-5f64 * 3600.0).sqrt().to_degrees();
+        assert!(
+            worst_heading_sigma.to_degrees() < 1.5 * walk_deg,
+            "heading σ {}° against the walk's {walk_deg}°",
+            worst_heading_sigma.to_degrees()
         );
     }
 }

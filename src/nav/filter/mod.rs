@@ -722,11 +722,13 @@ impl Filter {
         eskf::propagate(&mut self.p, &iv, &self.noise);
         // Scale-factor uncertainty: a random walk in the angle turned (see the settings). At
         // rest the net turn is the gyros' noise over the epoch, so this term then adds about
-        // 100× their own angle random walk (3e-5 rad²/s on the seed's board). Without it
-        // (zero at rest was tried) the heading drift at rest grew from 0.08° to 0.6° and the
-        // gyro bias fell outside its 2σ more often: the zero-rate updates then move the
-        // heading through its correlation with the bias by more than the heading truly
-        // drifted — not understood yet, so the term stays as it is (README, "consistency").
+        // 100× their own angle random walk (3e-5 rad²/s on the seed's board). Zero at rest
+        // was tried twice. While the zero-velocity update still moved the heading, the
+        // heading drift at rest grew from 0.08° to 0.6°: the term had been diluting the
+        // heading's spurious correlation with the velocity (see `zero_velocity`, which now
+        // leaves the heading alone). Tried again since (`accuracy`, 20 seeds): tilt at rest
+        // 0.286° → 0.148°, but heading drift 0.013° → 0.067° and the gyro biases within 2σ
+        // 54 → 49 of 60 — the term stays (README, "consistency").
         let turned_rad = e.turn_rad.norm();
         let scale_var = self.settings.gyro_scale_sigma.powi(2) * turned_rad;
         for k in 0..3 {
@@ -1311,12 +1313,19 @@ impl Filter {
         // took it for a bias (measured on the foot walk: −11° of heading at its end from the
         // gyros' misalignment alone, 3 m of final error). The vertical bias is learnt at rest
         // (the zero-rate update) instead, and a stance leaves it and the heading as they are.
-        const CONSIDERED: [usize; 2] = [ATT + 2, BG + 2];
-        if stance {
-            self.try_update_considering(&mut rec, &h, &r, &y, &CONSIDERED);
-        } else {
-            self.try_update(&mut rec, &h, &r, &y);
-        }
+        //
+        // A board at rest leaves the heading alone too: a heading error turns the horizontal
+        // specific force, which at rest is zero, so a zero velocity says nothing about it. What
+        // the correlations would move it by is the linearisation's noise — the lever −[f×]δθ
+        // is evaluated at each epoch's measured force, whose horizontal part at rest is the
+        // accelerometers' noise and the tilt's own error — an unobservable direction made to
+        // look observable (Huang, Mourikis & Roumeliotis 2010, the observability-constrained
+        // EKF). Measured on the resting seed board (`accuracy`, 20 seeds): heading drift over
+        // a minute 0.194° median with the heading in the update, 0.013° without.
+        const AT_STANCE: [usize; 2] = [ATT + 2, BG + 2];
+        const AT_REST: [usize; 1] = [ATT + 2];
+        let considered: &[usize] = if stance { &AT_STANCE } else { &AT_REST };
+        self.try_update_considering(&mut rec, &h, &r, &y, considered);
         rec
     }
 
