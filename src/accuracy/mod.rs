@@ -40,9 +40,11 @@ pub struct RunResult {
     /// [levelling, filter] at 60 s after Initialize.
     pub position_m: [f64; 2],
     pub tilt_deg: [f64; 2],
-    /// The tilt a resting board's accelerometer bias alone makes (the true horizontal bias
-    /// left after the Null over g) at 60 s, deg: at rest no filter can tell it from a tilt.
-    pub tilt_floor_deg: f64,
+    /// The tilt the accelerometers' bias wander since the Null makes when read as the vertical
+    /// (the true horizontal bias change over g) at 60 s, deg: what an estimator that levels on
+    /// the accelerometers alone shows. The filter holds the tilt it started with by its
+    /// zero-rate-corrected gyros and does not follow it.
+    pub tilt_bias_wander_deg: f64,
     /// Change of the heading error from Initialize to 60 s after, deg.
     pub heading_drift_deg: [f64; 2],
     /// RMS tilt from Initialize to the end, deg.
@@ -110,7 +112,7 @@ pub fn run(board: &Arc<BoardDescription>, scenario: &str, seed: u64) -> Result<R
     let mut out = RunResult {
         position_m: [f64::NAN; 2],
         tilt_deg: [f64::NAN; 2],
-        tilt_floor_deg: f64::NAN,
+        tilt_bias_wander_deg: f64::NAN,
         heading_drift_deg: [f64::NAN; 2],
         tilt_rms_deg: [f64::NAN; 2],
         gyro_bias_sigmas: [f64::NAN; 3],
@@ -183,7 +185,7 @@ pub fn run(board: &Arc<BoardDescription>, scenario: &str, seed: u64) -> Result<R
                         let residual = b.accel_m_s2 - null_accel_bias / null_bias.1.max(1) as f64;
                         // Along the true horizontal: the bias resolved in the world frame.
                         let h = (truth.world_from_body * residual).xy().norm();
-                        out.tilt_floor_deg = (h / crate::consts::STANDARD_GRAVITY_M_S2)
+                        out.tilt_bias_wander_deg = (h / crate::consts::STANDARD_GRAVITY_M_S2)
                             .atan()
                             .to_degrees();
                     }
@@ -529,12 +531,12 @@ fn attitude_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
     let line = target_line;
     line("position", &pos, "m", "40 m", 0.05)?;
     line("tilt", &tilt, "°", "1.0–1.9°", 0.1)?;
-    let floor = col(&|r| r.tilt_floor_deg);
+    let wander = col(&|r| r.tilt_bias_wander_deg);
     outln!(
-        "  {:<40} {:>7.3} [{:>7.3}] °   (the accelerometers' bias left after the Null, over g: a resting board's tilt cannot be known better)",
-        "  floor: horizontal accelerometer bias / g",
-        median(floor.clone()),
-        max(&floor)
+        "  {:<40} {:>7.3} [{:>7.3}] °   (the accelerometers' bias change since the Null, over g: the tilt of an estimator that follows the plumb line alone)",
+        "  bias wander since the Null / g",
+        median(wander.clone()),
+        max(&wander)
     )?;
     line("heading drift", &head, "°", "1.1–1.5°", 0.2)?;
     let within: usize = still
@@ -605,9 +607,17 @@ mod tests {
         let [lev, filt] = r.position_m;
         assert!(filt < 0.05, "filter position {filt} m");
         assert!(lev > 10.0 * filt, "levelling {lev} m vs filter {filt} m");
-        // The target is ≤ 0.2°; over 20 units the report's median is 0.013°, the worst 0.049°,
-        // since the zero-velocity update leaves the heading alone (0.19° while it moved it).
-        assert!(r.heading_drift_deg[1] < 0.05, "{:?}", r.heading_drift_deg);
+        // The target is ≤ 0.2°; over 20 units the report's median is 0.067°, the worst 0.206°
+        // (0.19° the median while the zero-velocity update still moved the heading).
+        assert!(r.heading_drift_deg[1] < 0.2, "{:?}", r.heading_drift_deg);
+        // The tilt is held from the start by the zero-rate-corrected gyros, not taken from the
+        // plumb line, whose accelerometer bias has wandered since the Null.
+        assert!(
+            r.tilt_deg[1] < r.tilt_bias_wander_deg,
+            "tilt {:?}° vs the bias wander's {}°",
+            r.tilt_deg,
+            r.tilt_bias_wander_deg
+        );
         assert!(r.heading_drift_deg[1] < r.heading_drift_deg[0] / 5.0);
         assert!(r.gyro_bias_sigmas.iter().all(|s| s.is_finite()));
     }
@@ -665,6 +675,7 @@ mod tests {
         );
         let mut events = Vec::new();
         let (mut worst_tilt_sigma, mut worst_heading_sigma) = (0.0f64, 0.0f64);
+        let mut last_heading_sigma = 0.0f64;
         let mut records = 0u64;
         while let Some(item) = source.next_item().unwrap() {
             match item {
@@ -683,6 +694,7 @@ mod tests {
                         let att = sg.attitude_world_rad;
                         worst_tilt_sigma = worst_tilt_sigma.max(att.x.max(att.y));
                         worst_heading_sigma = worst_heading_sigma.max(att.z);
+                        last_heading_sigma = att.z;
                     }
                 }
                 _ => {}
@@ -700,14 +712,18 @@ mod tests {
             "tilt σ {}°",
             worst_tilt_sigma.to_degrees()
         );
-        // Without a compass nothing at rest tells the heading: its σ grows as the random walk
-        // of the process noise (the scale-factor term on the gyros' noise, 3e-5 rad²/s on
-        // the seed's board: √(3e-5 · 3600) = 19° in the hour) — linearly in variance, never
-        // faster.
-        let walk_deg = (3e-5f64 * 3600.0).sqrt().to_degrees();
+        // Without a compass the demo's swings and turns leave the heading σ near 20° (the 7 %
+        // scale-factor term over them); the hour at rest after them only shrinks it (the
+        // zero-rate updates learn the vertical gyro bias its error was correlated with).
         assert!(
-            worst_heading_sigma.to_degrees() < 1.5 * walk_deg,
-            "heading σ {}° against the walk's {walk_deg}°",
+            worst_heading_sigma.to_degrees() < 30.0,
+            "heading σ {}°",
+            worst_heading_sigma.to_degrees()
+        );
+        assert!(
+            last_heading_sigma < 0.5 * worst_heading_sigma,
+            "heading σ {}° at the end, {}° at worst",
+            last_heading_sigma.to_degrees(),
             worst_heading_sigma.to_degrees()
         );
     }

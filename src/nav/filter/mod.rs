@@ -720,16 +720,19 @@ impl Filter {
             dt_s: e.dt_s,
         };
         eskf::propagate(&mut self.p, &iv, &self.noise);
-        // Scale-factor uncertainty: a random walk in the angle turned (see the settings). At
-        // rest the net turn is the gyros' noise over the epoch, so this term then adds about
-        // 100× their own angle random walk (3e-5 rad²/s on the seed's board). Zero at rest
-        // was tried twice. While the zero-velocity update still moved the heading, the
-        // heading drift at rest grew from 0.08° to 0.6°: the term had been diluting the
-        // heading's spurious correlation with the velocity (see `zero_velocity`, which now
-        // leaves the heading alone). Tried again since (`accuracy`, 20 seeds): tilt at rest
-        // 0.286° → 0.148°, but heading drift 0.013° → 0.067° and the gyro biases within 2σ
-        // 54 → 49 of 60 — the term stays (README, "consistency").
-        let turned_rad = e.turn_rad.norm();
+        // Scale-factor uncertainty: a random walk in the angle turned (see the settings). The
+        // scale error multiplies the true turn; the measured one also holds the gyros' white
+        // noise, whose 3-D turn over the epoch has a per-axis σ of d·√T. Its part up to three
+        // times that norm's RMS (3·√3·d·√T, beyond which noise alone goes once in 10⁵ epochs)
+        // is taken off: at rest, and on a car's straights, the noise fed this term 100× the
+        // gyros' own angle random walk (3e-5 rad²/s on the seed's board), a tilt and heading
+        // σ that no error backed. Taken off (`accuracy`, 20 seeds): tilt at rest 0.286° →
+        // 0.123°, the drive's tilt 0.55° → 0.46° and its 30 s outage 55 m → 37 m; the heading
+        // drift at rest 0.013° → 0.067° (its σ no longer dilutes its correlation with the
+        // vertical gyro bias, which the zero-rate updates then move it by) and the gyro biases
+        // within 2σ 54 → 49 of 60 (README, "consistency").
+        let noise_turn_rad = 3.0 * self.noise.gyro_rad_s_rt_hz * (3.0 * e.dt_s).sqrt();
+        let turned_rad = (e.turn_rad.norm() - noise_turn_rad).max(0.0);
         let scale_var = self.settings.gyro_scale_sigma.powi(2) * turned_rad;
         for k in 0..3 {
             self.p[(ATT + k, ATT + k)] += scale_var;
