@@ -49,8 +49,10 @@ pub struct ProcessNoise {
     pub gyro_rad_s_rt_hz: f64,
     /// Accelerometer white noise (velocity random walk), m/s²/√Hz.
     pub accel_m_s2_rt_hz: f64,
-    /// Gyro bias instability (1 σ of the Gauss–Markov bias), rad/s, and its correlation time, s.
-    pub gyro_bias_rad_s: f64,
+    /// Gyro bias instability (1 σ of the Gauss–Markov bias) per body axis, rad/s — each gyro's
+    /// own part (the seed's board has an ENV05 on z with half the ENC03's figure) — and its
+    /// correlation time, s.
+    pub gyro_bias_rad_s: Vector3<f64>,
     pub gyro_bias_tau_s: f64,
     /// Accelerometer bias instability, m/s², and its correlation time, s.
     pub accel_bias_m_s2: f64,
@@ -96,7 +98,7 @@ pub fn process_noise(iv: &Interval, noise: &ProcessNoise) -> SVector<f64, N> {
     for k in 0..3 {
         q[ATT + k] = noise.gyro_rad_s_rt_hz.powi(2) * dt;
         q[VEL + k] = noise.accel_m_s2_rt_hz.powi(2) * dt;
-        q[BG + k] = gm(noise.gyro_bias_rad_s, noise.gyro_bias_tau_s);
+        q[BG + k] = gm(noise.gyro_bias_rad_s[k], noise.gyro_bias_tau_s);
         q[BA + k] = gm(noise.accel_bias_m_s2, noise.accel_bias_tau_s);
     }
     q
@@ -200,7 +202,7 @@ mod tests {
         ProcessNoise {
             gyro_rad_s_rt_hz: 1e-3,
             accel_m_s2_rt_hz: 1e-2,
-            gyro_bias_rad_s: 1e-3,
+            gyro_bias_rad_s: Vector3::new(1e-3, 2e-3, 5e-4),
             gyro_bias_tau_s: 100.0,
             accel_bias_m_s2: 1e-2,
             accel_bias_tau_s: 100.0,

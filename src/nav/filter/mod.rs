@@ -485,7 +485,7 @@ impl Filter {
         set(ATT, [tilt_sigma, tilt_sigma, heading_sigma]);
         set(VEL, [1e-3; 3]);
         set(POS, [1e-3; 3]);
-        set(BG, [s.initial_gyro_bias_rad_s; 3]);
+        set(BG, s.initial_gyro_bias_rad_s.into());
         set(BA, [s.initial_accel_bias_m_s2; 3]);
         self.p = p;
         self.epoch = Epoch::start();

@@ -5,7 +5,7 @@
 
 use super::eskf::ProcessNoise;
 use super::mag::MagSettings;
-use crate::board::{BoardDescription, CHANNELS, PartKind};
+use crate::board::{BoardDescription, CHANNELS, Channel, PartKind};
 use crate::consts::STANDARD_GRAVITY_M_S2;
 
 /// Where the white-noise figures come from.
@@ -150,8 +150,9 @@ pub struct FilterSettings {
     /// stance detector's thresholds; None (the default) for any other mounting, where a
     /// smooth motion would pass for a flat foot.
     pub stance: Option<super::stance::StanceSettings>,
-    /// 1 σ of the gyro and accelerometer bias left at Initialize (after the Null, if any).
-    pub initial_gyro_bias_rad_s: f64,
+    /// 1 σ of the gyro (per body axis) and accelerometer bias left at Initialize (after the
+    /// Null, if any).
+    pub initial_gyro_bias_rad_s: nalgebra::Vector3<f64>,
     pub initial_accel_bias_m_s2: f64,
     /// Gyro scale-factor uncertainty, fraction: the attitude error a rotation leaves (1 % of
     /// the angle turned for 1 %). A scale error is constant over a turn, not white noise, so
@@ -207,10 +208,15 @@ impl FilterSettings {
         };
         let g = PartKind::Gyro;
         let a = PartKind::Accelerometer;
+        // The bias states are per body axis, so each gyro keeps its own part's figure (the
+        // white noise drives the world-frame attitude error, where only an isotropic figure
+        // stays diagonal: the worst part's).
+        let [wx, wy, wz] = [Channel::Wx, Channel::Wy, Channel::Wz]
+            .map(|c| board.part_errors(c).bias_instability_si);
         let noise = ProcessNoise {
             gyro_rad_s_rt_hz: worst(g, &|p| p.noise_density_si_per_sqrt_hz),
             accel_m_s2_rt_hz: worst(a, &|p| p.noise_density_si_per_sqrt_hz),
-            gyro_bias_rad_s: worst(g, &|p| p.bias_instability_si),
+            gyro_bias_rad_s: nalgebra::Vector3::new(wx, wy, wz),
             gyro_bias_tau_s: band(g),
             accel_bias_m_s2: worst(a, &|p| p.bias_instability_si),
             accel_bias_tau_s: band(a),
@@ -257,7 +263,7 @@ impl FilterSettings {
         let bias = ProcessNoise {
             gyro_rad_s_rt_hz: 0.0,
             accel_m_s2_rt_hz: 0.0,
-            gyro_bias_rad_s: 0.005f64.to_radians(),
+            gyro_bias_rad_s: nalgebra::Vector3::repeat(0.005f64.to_radians()),
             gyro_bias_tau_s: 100.0,
             accel_bias_m_s2: 0.2e-3 * g,
             accel_bias_tau_s: 100.0,
@@ -281,7 +287,7 @@ impl FilterSettings {
             stance: None,
             // What a 1 s rest window leaves of the gyro offset (noise and the wander), and an
             // accelerometer zero offset of a few mg that no level Null removed.
-            initial_gyro_bias_rad_s: 0.05f64.to_radians(),
+            initial_gyro_bias_rad_s: nalgebra::Vector3::repeat(0.05f64.to_radians()),
             initial_accel_bias_m_s2: 5e-3 * g,
             // Consumer gyros: ±1–3 % sensitivity tolerance after factory trim (the datasheets
             // above); 2 %.
