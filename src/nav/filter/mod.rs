@@ -728,9 +728,10 @@ impl Filter {
         // gyros' own angle random walk (3e-5 rad²/s on the seed's board), a tilt and heading
         // σ that no error backed. Taken off (`accuracy`, 20 seeds): tilt at rest 0.286° →
         // 0.123°, the drive's tilt 0.55° → 0.46° and its 30 s outage 55 m → 37 m; the heading
-        // drift at rest 0.013° → 0.067° (its σ no longer dilutes its correlation with the
-        // vertical gyro bias, which the zero-rate updates then move it by) and the gyro biases
-        // within 2σ 54 → 49 of 60 (README, "consistency").
+        // drift at rest 0.013° → 0.067° (likely: its smaller σ no longer dilutes its
+        // correlation with the vertical gyro bias, through which the zero-rate updates move
+        // it; not measured) and the gyro biases within 2σ 54 → 49 of 60 (README,
+        // "consistency").
         let noise_turn_rad = 3.0 * self.noise.gyro_rad_s_rt_hz * (3.0 * e.dt_s).sqrt();
         let turned_rad = (e.turn_rad.norm() - noise_turn_rad).max(0.0);
         let scale_var = self.settings.gyro_scale_sigma.powi(2) * turned_rad;
