@@ -170,8 +170,8 @@ mod tests {
             Vector3::new(10.0, 0.0, 0.0)
         );
         assert!(!t.placed());
-        // The navigation's origin 3 m east, 4 m north of the simulator's point (95, 46, 0):
-        // the truth is at its offset from there, on the same spot of the Earth.
+        // The navigation's origin at (98, 54, 0) of the simulator's world: the truth at
+        // (100, 50, 0) is 2 m east and 4 m south of it, on the same spot of the Earth.
         let origin = geodetic_at(&SIM_ORIGIN, &Vector3::new(98.0, 54.0, 0.0));
         t.follow(Some(origin));
         let moved = t.truth(&truth);

@@ -1156,26 +1156,34 @@ impl Filter {
         sigma_m: f64,
         events: &mut Vec<FilterEvent>,
     ) {
-        let heading_rad =
+        let mut heading_rad =
             crate::attitude::EulerAngles::from_quaternion(&self.world_from_body).heading_rad;
         let heading_sigma = self.p[(ATT + 2, ATT + 2)].max(0.0).sqrt();
         let gs = self.settings.gps;
         let wanted = !self.heading_known || heading_sigma > gs.course_heading_above_sigma_rad;
-        let chord = self.gps.recent_positions.iter().flatten().find_map(|f| {
-            let dt = t_s - f.t_s;
-            let d = (position_world_m - f.position_world_m).xy();
-            let course_sigma = (sigma_m.powi(2) + f.sigma_m.powi(2)).sqrt() / d.norm().max(1e-9);
-            ((COURSE_FROM_FIXES_S.0..=COURSE_FROM_FIXES_S.1).contains(&dt)
-                && d.norm() / dt >= gs.course_heading_min_speed_m_s
-                && course_sigma <= COURSE_FROM_FIXES_MAX_SIGMA_RAD
-                && crate::attitude::wrap_pi(heading_rad - f.heading_rad).abs()
-                    <= COURSE_FROM_FIXES_STRAIGHT_RAD)
-                .then_some((*f, dt, d, course_sigma))
-        });
-        if let (true, Some((f, dt, d, course_sigma))) = (wanted, chord) {
+        let chord = wanted
+            .then(|| {
+                self.gps.recent_positions.iter().flatten().find_map(|f| {
+                    let dt = t_s - f.t_s;
+                    let d = (position_world_m - f.position_world_m).xy();
+                    let course_sigma =
+                        (sigma_m.powi(2) + f.sigma_m.powi(2)).sqrt() / d.norm().max(1e-9);
+                    ((COURSE_FROM_FIXES_S.0..=COURSE_FROM_FIXES_S.1).contains(&dt)
+                        && d.norm() / dt >= gs.course_heading_min_speed_m_s
+                        && course_sigma <= COURSE_FROM_FIXES_MAX_SIGMA_RAD
+                        && crate::attitude::wrap_pi(heading_rad - f.heading_rad).abs()
+                            <= COURSE_FROM_FIXES_STRAIGHT_RAD)
+                        .then_some((*f, dt, d, course_sigma))
+                })
+            })
+            .flatten();
+        if let Some((f, dt, d, course_sigma)) = chord {
             let was_known = self.heading_known;
             let v_en = d / dt;
             self.heading_from_course(&v_en, course_sigma, events);
+            // The fix is kept with the heading as the course left it.
+            heading_rad =
+                crate::attitude::EulerAngles::from_quaternion(&self.world_from_body).heading_rad;
             if !was_known {
                 // The velocity was integrated along a heading nobody knew, and the fixes only
                 // held it loosely: take the chord's instead, which lags the board by half the
@@ -1201,8 +1209,7 @@ impl Filter {
             t_s,
             position_world_m: *position_world_m,
             sigma_m,
-            heading_rad: crate::attitude::EulerAngles::from_quaternion(&self.world_from_body)
-                .heading_rad,
+            heading_rad,
         });
     }
 

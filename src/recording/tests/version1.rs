@@ -92,13 +92,9 @@ fn fixes_without_sentences_keep_their_shape_about_a_stand_in_origin_and_say_so()
     let (_, items, diag) = read_bytes("import.lcr", bytes).unwrap();
     let f = fixes(&items);
     assert!(enu_about(&SIM_ORIGIN, &f[0].unwrap()).norm() < 1e-6);
-    let mut frame = crate::nav::frame::LocalFrame::default();
-    let world: Vec<_> = items
-        .iter()
-        .filter_map(|i| match i {
-            SourceItem::Gps(fix) => frame.place(fix),
-            _ => None,
-        })
+    let world: Vec<_> = crate::nav::frame::placed(crate::source::common::testing::fix_refs(&items))
+        .into_iter()
+        .flatten()
         .collect();
     assert!((world[1] - Vector3::new(30.0, 40.0, 0.0)).norm() < 1e-6);
     // One note, before the first fix, and counted.

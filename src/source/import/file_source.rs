@@ -509,10 +509,9 @@ impl ImportSource {
 
     fn gps(&mut self, t_s: f64, fix: FileFix) {
         // The one rule of every source (`geodesy::plausible`): a placeholder or impossible
-        // position is a fix without a
-        // position, and never the origin. The fixes stay latitude, longitude and height: the
-        // navigation places them in its world (its origin: the first fix of the run, whichever
-        // of the log's columns or the separate file gives it).
+        // position is a fix without a position, and never the origin. The fixes stay latitude,
+        // longitude and height: the navigation places them in its world (its origin: the first
+        // fix of the run, whichever of the log's columns or the separate file gives it).
         let position = fix.position.filter(crate::geodesy::plausible);
         if position.is_none() {
             self.summary.gps_without_position += 1;
@@ -972,18 +971,16 @@ pub(crate) mod tests {
              101.5 47.00001 8.0 400 0.02 0.03 0.05\nnot a fix\n102.5 47.00002 8.0 400\n\
              200.0 47.00002 8.0 400\n",
         );
-        let spec = custom("time=1:s,gyro=2..4:deg/s,accel=5..7:g");
-        let mut src = ImportSource::open(&log, &spec)
-            .unwrap()
-            .with_gps_file(&gps)
-            .unwrap();
-        let items = drain(&mut src);
+        let (src, items) = import_with_gps_file(&log, &gps);
         let fixes = crate::source::common::testing::fix_refs(&items);
         assert_eq!(fixes.len(), 3);
         // On the IMU's own timeline (its first sample at 0 s), between the samples around it.
         assert!((fixes[1].t_s - 1.5).abs() < 0.011, "{}", fixes[1].t_s);
         assert_eq!(fixes[0].accuracy_m, 0.03);
-        assert_eq!(fixes[2].accuracy_m, spec.map.gps_accuracy_m);
+        assert_eq!(
+            fixes[2].accuracy_m,
+            custom(STILL_LOG_MAP).map.gps_accuracy_m
+        );
         let north = place(&fixes)[1].unwrap().y;
         assert!((north - 1.11).abs() < 0.01, "{north} m north");
         let summary = src.summary().to_string();
@@ -1082,12 +1079,7 @@ pub(crate) mod tests {
                 start.lat_deg, start.lon_deg, start.alt_m, east.lat_deg, east.lon_deg, east.alt_m
             ),
         );
-        let spec = custom("time=1:s,gyro=2..4:deg/s,accel=5..7:g");
-        let mut src = ImportSource::open(&log, &spec)
-            .unwrap()
-            .with_gps_file(&gps)
-            .unwrap();
-        let items = drain(&mut src);
+        let (src, items) = import_with_gps_file(&log, &gps);
         let fixes = crate::source::common::testing::fix_refs(&items);
         assert_eq!(fixes.len(), 3);
         assert_eq!(fixes[0].position, None);
@@ -1183,8 +1175,20 @@ pub(crate) mod tests {
 
     /// The fixes' world positions as the navigation places them (about the first).
     fn place(fixes: &[&GpsFix]) -> Vec<Option<Vector3<f64>>> {
-        let mut frame = crate::nav::frame::LocalFrame::default();
-        fixes.iter().map(|f| frame.place(f)).collect()
+        crate::nav::frame::placed(fixes.iter().copied())
+    }
+
+    /// The mapping of [`still_log`].
+    const STILL_LOG_MAP: &str = "time=1:s,gyro=2..4:deg/s,accel=5..7:g";
+
+    /// [`still_log`] imported with a separate GPS file, drained.
+    fn import_with_gps_file(log: &Path, gps: &Path) -> (ImportSource, Vec<SourceItem>) {
+        let mut src = ImportSource::open(log, &custom(STILL_LOG_MAP))
+            .unwrap()
+            .with_gps_file(gps)
+            .unwrap();
+        let items = drain(&mut src);
+        (src, items)
     }
 
     #[test]

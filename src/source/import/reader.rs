@@ -680,9 +680,6 @@ impl LineDecoder {
         })
     }
 
-    /// Seconds of a time field, and the field's whole value if it is an integer (the origin
-    /// candidate). Integers are subtracted as integers: 1403636579763555584 ns − the first
-    /// stamp is exact, where an f64 of the stamp alone would be off by up to 128 ns.
     /// The interval that ends at this sample, s, for columns of increments: since the last
     /// line whose time was read (a line skipped for a bad value still ends its interval, so
     /// only its own increment is lost). Where that is no plausible interval — time repeated or
@@ -709,11 +706,7 @@ impl LineDecoder {
         let previous = self.increment_previous_t_s.replace(t);
         let dt = previous.map(|p| t - p);
         match (dt, fallback) {
-            (Some(dt), Some(last)) if dt > 0.0 && dt <= 10.0 * last => {
-                self.increment_last_interval_s = Some(dt);
-                Ok(dt)
-            }
-            (Some(dt), None) if dt > 0.0 => {
+            (Some(dt), last) if dt > 0.0 && last.is_none_or(|l| dt <= 10.0 * l) => {
                 self.increment_last_interval_s = Some(dt);
                 Ok(dt)
             }
@@ -722,6 +715,9 @@ impl LineDecoder {
         }
     }
 
+    /// Seconds of a time field, and the field's whole value if it is an integer (the origin
+    /// candidate). Integers are subtracted as integers: 1403636579763555584 ns − the first
+    /// stamp is exact, where an f64 of the stamp alone would be off by up to 128 ns.
     fn time_value(
         &self,
         f: &str,

@@ -332,12 +332,6 @@ mod tests {
         }
     }
 
-    /// Where the navigation places the fixes (about the first).
-    fn placed(fixes: &[GpsFix]) -> Vec<Option<Vector3<f64>>> {
-        let mut frame = crate::nav::frame::LocalFrame::default();
-        fixes.iter().map(|f| frame.place(f)).collect()
-    }
-
     /// The simulator's inverse, about an origin.
     fn geodetic(origin: (f64, f64, f64), p: Vector3<f64>) -> (f64, f64, f64) {
         let o = Geodetic {
@@ -371,7 +365,7 @@ mod tests {
         assert_eq!(fixes.len(), path.len());
         // GGA's altitude is above the geoid: the fix's height is above the ellipsoid again.
         assert!((fixes[0].position.unwrap().alt_m - origin.2).abs() <= 0.05 + 1e-9);
-        let world = placed(&fixes);
+        let world = crate::nav::frame::placed(&fixes);
         for (k, (fix, p)) in fixes.iter().zip(&path).enumerate() {
             assert!((fix.t_s - (0.25 * k as f64 + 0.03)).abs() < 1e-12);
             let got = world[k].unwrap();
@@ -494,7 +488,7 @@ mod tests {
             ..p
         };
         let fix = c.push(north, 0.3).unwrap();
-        let world = placed(&[none, first, fix.clone()]);
+        let world = crate::nav::frame::placed(&[none, first, fix.clone()]);
         assert_eq!(world[0], None, "a placeholder is not the origin");
         assert!(world[1].unwrap().norm() < 1e-9);
         let y = world[2].unwrap().y;
