@@ -13,7 +13,7 @@
 //! | `gyro_bias_x_deg_s, …_y_, …_z_` | the gyro bias the levelling has estimated and subtracts (after Null), body frame, °/s |
 //! | `accel_x_m_s2, …` `gyro_x_deg_s, …` | the corrected sensor readings in the body frame |
 //! | `feedback, initialized` | 1/0: levelling on; velocity and position running |
-//! | `filter_…` | with the filter running: the same solution from the filter (`filter_qw` … `filter_gyro_bias_z_deg_s`), its accelerometer bias (`filter_accel_bias_x_m_s2`, …), 1 σ of tilt, heading and position (`filter_tilt_sigma_deg`, `filter_heading_sigma_deg`, `filter_pos_sigma_e_m`, …), `filter_at_rest` and `filter_initialized` (1/0), and its position on the Earth, `filter_lat_deg, filter_lon_deg, filter_height_m` (WGS-84 latitude, longitude and ellipsoidal height; NaN until a GPS fix has placed the world) |
+//! | `filter_…` | with the filter running: the same solution from the filter (`filter_qw` … `filter_gyro_bias_z_deg_s`), its accelerometer bias (`filter_accel_bias_x_m_s2`, …), the sensitivity errors of the gyros it has learnt (`filter_gyro_scale_x_pct`, …: the diagonal of its scale states, %; 0 for a log without a board file), 1 σ of tilt, heading and position (`filter_tilt_sigma_deg`, `filter_heading_sigma_deg`, `filter_pos_sigma_e_m`, …), `filter_at_rest` and `filter_initialized` (1/0), and its position on the Earth, `filter_lat_deg, filter_lon_deg, filter_height_m` (WGS-84 latitude, longitude and ellipsoidal height; NaN until a GPS fix has placed the world) |
 //!
 //! The columns without a prefix are the seed's levelling (the mode of 2000), those with
 //! `filter_` the Kalman filter's, side by side on the same records (one file, columns per
@@ -81,7 +81,7 @@ const READINGS: [Column<NavState>; 8] = [
 ];
 
 /// The filter's own columns after its solution: accelerometer bias, 1σ, flags (1/0).
-const FILTER_EXTRA: [Column<FilterState>; 10] = [
+const FILTER_EXTRA: [Column<FilterState>; 13] = [
     ("filter_accel_bias_x_m_s2", |f| {
         f.solution.accel_bias_body_m_s2.x
     }),
@@ -90,6 +90,15 @@ const FILTER_EXTRA: [Column<FilterState>; 10] = [
     }),
     ("filter_accel_bias_z_m_s2", |f| {
         f.solution.accel_bias_body_m_s2.z
+    }),
+    ("filter_gyro_scale_x_pct", |f| {
+        100.0 * f.solution.gyro_scale_error_body[(0, 0)]
+    }),
+    ("filter_gyro_scale_y_pct", |f| {
+        100.0 * f.solution.gyro_scale_error_body[(1, 1)]
+    }),
+    ("filter_gyro_scale_z_pct", |f| {
+        100.0 * f.solution.gyro_scale_error_body[(2, 2)]
     }),
     ("filter_tilt_sigma_deg", |f| {
         f.solution

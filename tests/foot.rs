@@ -52,9 +52,15 @@ fn the_stance_updates_bound_the_datasheet_boards_walk() {
     let without = percent(&walk::over_seeds(&board, &SEEDS, false).unwrap());
     let (w, wo) = (worst(&with), worst(&without));
     assert!(w <= 0.7, "with stance updates {w:.2} % (today ≤ 0.5 %)");
-    let best_without = without.iter().copied().fold(f64::INFINITY, f64::min);
+    // Without them the rest detector's updates, late in each stance, still catch some
+    // strides (and since the gyros' scale states, some units close their loop within 1 %):
+    // the median unit, not the best, is what a user of the mode would see.
+    let mut sorted = without.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median_without = sorted[sorted.len() / 2];
     assert!(
-        best_without > 2.0 * w,
-        "without them {best_without:.2} %–{wo:.2} %, with {w:.2} %"
+        median_without > 2.0 * w,
+        "without them {:.2} %–{wo:.2} % (median {median_without:.2} %), with {w:.2} %",
+        sorted[0]
     );
 }

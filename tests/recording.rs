@@ -804,6 +804,23 @@ fn a_recorded_run_replays_to_the_same_navigation_in_both_forms() {
     let (header, rows) = export_rows(&d.join("run.csv"));
     assert_eq!(header[0], "t_s");
     assert!(rows.len() >= 40 * 300, "{} rows", rows.len());
+    // The gyros' sensitivity errors the filter learnt (a board file: its scale states are
+    // on): a few hundredths of a percent from the rests between swings, never beyond the
+    // part's ±2 %.
+    let scale: Vec<usize> = ["x", "y", "z"]
+        .map(|a| {
+            let name = format!("filter_gyro_scale_{a}_pct");
+            header.iter().position(|h| *h == name).expect(&name)
+        })
+        .into();
+    let last = rows.last().unwrap();
+    assert!(
+        scale
+            .iter()
+            .all(|&k| last[k].is_finite() && last[k].abs() < 2.0),
+        "{last:?}"
+    );
+    assert!(scale.iter().any(|&k| last[k] != 0.0), "nothing learnt");
     // Bit for bit the same solution: the recording kept every tick, command and time.
     assert_eq!(read(&d.join("run.csv")), read(&d.join("replay.csv")));
 

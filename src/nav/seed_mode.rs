@@ -129,6 +129,7 @@ impl LevellingMode {
                 position_world_m: self.translation.position_world_m,
                 gyro_bias_body_rad_s: diagnostics.rate_offset_body_rad_s,
                 accel_bias_body_m_s2: Vector3::zeros(),
+                gyro_scale_error_body: nalgebra::Matrix3::zeros(),
                 sigma: None,
             },
             diagnostics,

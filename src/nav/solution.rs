@@ -3,7 +3,7 @@
 //! levelling has none).
 
 use crate::attitude::EulerAngles;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 /// 1 σ of a solution's parts.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,6 +52,11 @@ pub struct Solution {
     pub gyro_bias_body_rad_s: Vector3<f64>,
     /// Accelerometer bias the mode subtracts (body frame), m/s² (zero for the levelling).
     pub accel_bias_body_m_s2: Vector3<f64>,
+    /// The gyros' scale and cross-axis error the mode corrects, E (body frame, fraction): the
+    /// rate is (I − E)·(reading − bias); its diagonal is each gyro's sensitivity error. The
+    /// filter's estimate (`nav::filter::eskf`); zero for the levelling and for a log without
+    /// a board file.
+    pub gyro_scale_error_body: Matrix3<f64>,
     pub sigma: Option<Sigma>,
 }
 
@@ -64,6 +69,7 @@ impl Default for Solution {
             position_world_m: Vector3::zeros(),
             gyro_bias_body_rad_s: Vector3::zeros(),
             accel_bias_body_m_s2: Vector3::zeros(),
+            gyro_scale_error_body: Matrix3::zeros(),
             sigma: None,
         }
     }

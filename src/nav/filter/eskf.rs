@@ -1,4 +1,4 @@
-//! The error-state Kalman filter's maths, pure: the 15 error states, their covariance, the
+//! The error-state Kalman filter's maths, pure: the 24 error states, their covariance, the
 //! linearised error dynamics, and the measurement update in Joseph form.
 //!
 //! Follows the indirect (error-state) formulation of the strapdown INS literature — J. Solà,
@@ -12,17 +12,28 @@
 //!
 //! Error dynamics (f̂ the bias-corrected specific force, C = world_from_body):
 //! ```text
-//! δθ' = −C δb_g − C n_g          δv' = −[C f̂]× δθ − C δb_a − C n_a
+//! δθ' = −C δb_g − C δE ω̂ − C n_g     δv' = −[C f̂]× δθ − C δb_a − C n_a
 //! δp' = δv                       δb_g' = −δb_g/τ_g + n_bg      δb_a' = −δb_a/τ_a + n_ba
+//! δE' = 0
 //! ```
 //! The biases are first-order Gauss–Markov processes: a bias instability σ over a correlation
 //! time τ is a driving noise of 2σ²/τ (Groves §14.2.6), which keeps the bias estimate able to
 //! follow a wandering bias instead of freezing as a random constant would.
+//!
+//! E is the gyros' scale and cross-axis error, a 3 × 3 matrix: the gyros read (I + E)·ω + b,
+//! so the rate is (I − E)·(reading − b) to first order (the second order, E², is 0.04 % for a
+//! 2 % error). Its diagonal is each gyro's sensitivity error, its off-diagonal terms the tilt
+//! of each sensitive axis towards the others (Groves §4.4.2, the "scale factor and
+//! cross-coupling" states of §14.2.7). They are constants of the part, a random constant here
+//! (no driving noise), and observable only while the board turns: a sustained rotation's error
+//! is coherent — 2 % of 50 °/s is 1 °/s for as long as the turn lasts — which the gravity,
+//! velocity and zero-velocity updates see and the states then learn, where a noise model can
+//! only cover it with a worst case.
 
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// Number of error states.
-pub const N: usize = 15;
+pub const N: usize = 24;
 /// Attitude error (world frame: tilt about east, tilt about north, heading about up), rad.
 pub const ATT: usize = 0;
 /// Velocity error (world ENU), m/s.
@@ -33,6 +44,9 @@ pub const POS: usize = 6;
 pub const BG: usize = 9;
 /// Accelerometer bias error (body frame), m/s².
 pub const BA: usize = 12;
+/// Gyro scale and cross-axis error E (body frame, dimensionless), row by row: `SG + 3·i + j`
+/// is how much of the rate about axis j the gyro on axis i reads.
+pub const SG: usize = 15;
 
 pub type Cov = SMatrix<f64, N, N>;
 pub type ErrorVector = SVector<f64, N>;
@@ -65,7 +79,36 @@ pub struct Interval {
     pub world_from_body: UnitQuaternion<f64>,
     /// Mean bias-corrected specific force over the interval, in the world frame, m/s².
     pub specific_force_world_m_s2: Vector3<f64>,
+    /// What a scale or cross-axis error does over the interval: entry i is Σ C·eᵢ·(ω·dt)ᵀ over
+    /// the samples (C = world_from_body at each, ω the corrected body rate), rad — the world
+    /// attitude error a unit error of E's row i leaves, per column j. Summed sample by sample:
+    /// a foot's swing turns 20° within one 20 ms interval.
+    pub turn_by_axis_world_rad: [Matrix3<f64>; 3],
     pub dt_s: f64,
+}
+
+#[cfg(test)]
+impl Interval {
+    /// An interval at a constant attitude and rate (the tests' intervals).
+    pub fn steady(
+        world_from_body: UnitQuaternion<f64>,
+        specific_force_world_m_s2: Vector3<f64>,
+        rate_body_rad_s: Vector3<f64>,
+        dt_s: f64,
+    ) -> Self {
+        let c = world_from_body.to_rotation_matrix().into_inner();
+        Self {
+            world_from_body,
+            specific_force_world_m_s2,
+            turn_by_axis_world_rad: turn_by_axis(&c, &(rate_body_rad_s * dt_s)),
+            dt_s,
+        }
+    }
+}
+
+/// One sample's share of [`Interval::turn_by_axis_world_rad`]: C·eᵢ·Δθᵀ for each row i.
+pub fn turn_by_axis(c: &Matrix3<f64>, turn_body_rad: &Vector3<f64>) -> [Matrix3<f64>; 3] {
+    [0, 1, 2].map(|i| c.column(i) * turn_body_rad.transpose())
 }
 
 /// The transition matrix Φ ≈ I + F·dt of one interval (first order: the interval is at most a
@@ -81,6 +124,11 @@ pub fn transition(iv: &Interval, noise: &ProcessNoise) -> Cov {
     phi.fixed_view_mut::<3, 3>(VEL, BA).copy_from(&(-c * dt));
     phi.fixed_view_mut::<3, 3>(POS, VEL)
         .copy_from(&(Matrix3::identity() * dt));
+    // δθ' = −C δE ω̂: the attitude error of row i of δE is −Σ C eᵢ (ω dt)ᵀ over the interval.
+    for (i, turn) in iv.turn_by_axis_world_rad.iter().enumerate() {
+        phi.fixed_view_mut::<3, 3>(ATT, SG + 3 * i)
+            .copy_from(&(-turn));
+    }
     for (start, tau) in [(BG, noise.gyro_bias_tau_s), (BA, noise.accel_bias_tau_s)] {
         let decay = (-dt / tau).exp();
         phi.fixed_view_mut::<3, 3>(start, start)
@@ -104,24 +152,65 @@ pub fn process_noise(iv: &Interval, noise: &ProcessNoise) -> SVector<f64, N> {
     q
 }
 
-/// P ← Φ P Φᵀ + Q, exploiting Φ's sparsity: Φ = I + E with E non-zero only in five 3×3
-/// blocks, so Φ P Φᵀ = P + E P + (E P)ᵀ + E P Eᵀ with E P costing five block products.
+/// The 3×3 blocks (row, column) where Φ − I is non-zero (see [`transition`]): the attitude's
+/// from the gyro bias and the scale states, the velocity's from the attitude and the
+/// accelerometer bias, the position's from the velocity, and the biases' decay.
+const TRANSITION_BLOCKS: [(usize, usize); 9] = [
+    (ATT, BG),
+    (ATT, SG),
+    (ATT, SG + 3),
+    (ATT, SG + 6),
+    (VEL, ATT),
+    (VEL, BA),
+    (POS, VEL),
+    (BG, BG),
+    (BA, BA),
+];
+
+/// P ← Φ P Φᵀ + Q, as P + D P + (D P)ᵀ + D P Dᵀ with D = Φ − I, which is zero but for the
+/// nine 3×3 blocks of [`TRANSITION_BLOCKS`]: each product takes only those (a tenth of the
+/// dense 24 × 24 products; checked against them in a test).
 pub fn propagate(p: &mut Cov, iv: &Interval, noise: &ProcessNoise) {
-    let phi = transition(iv, noise);
-    let mut e = phi;
+    let mut d = transition(iv, noise);
     for k in 0..N {
-        e[(k, k)] -= 1.0;
+        d[(k, k)] -= 1.0;
     }
-    let ep = e * *p;
-    let epet = ep * e.transpose();
-    *p += ep + ep.transpose() + epet;
-    *p += Cov::from_diagonal(&process_noise(iv, noise));
-    symmetrise(p);
+    // P Dᵀ = (D P)ᵀ, as P is symmetric; then D P Dᵀ = (D P) Dᵀ.
+    let pdt = times_transition_blocks_transposed(p, &d);
+    let dpdt = times_transition_blocks_transposed(&pdt.transpose(), &d);
+    // P + D P + P Dᵀ + D P Dᵀ: the lower triangle, mirrored (the sum is symmetric).
+    for j in 0..N {
+        for i in j..N {
+            let v = p[(i, j)] + pdt[(j, i)] + pdt[(i, j)] + dpdt[(i, j)];
+            p[(i, j)] = v;
+            p[(j, i)] = v;
+        }
+    }
+    for (k, q) in process_noise(iv, noise).iter().enumerate() {
+        p[(k, k)] += q;
+    }
+}
+
+/// M · Dᵀ for a D that is non-zero only in [`TRANSITION_BLOCKS`]: column block r of the
+/// product sums M's column blocks c times D's block (r, c) transposed.
+fn times_transition_blocks_transposed(m: &Cov, d: &Cov) -> Cov {
+    let mut out = Cov::zeros();
+    for (r, c) in TRANSITION_BLOCKS {
+        let product = m.fixed_view::<N, 3>(0, c) * d.fixed_view::<3, 3>(r, c).transpose();
+        let mut target = out.fixed_view_mut::<N, 3>(0, r);
+        target += product;
+    }
+    out
 }
 
 pub fn symmetrise(p: &mut Cov) {
-    let t = p.transpose();
-    *p = (*p + t) * 0.5;
+    for j in 0..N {
+        for i in 0..j {
+            let mean = 0.5 * (p[(i, j)] + p[(j, i)]);
+            p[(i, j)] = mean;
+            p[(j, i)] = mean;
+        }
+    }
 }
 
 /// The outcome of one measurement update before it is applied.
@@ -180,16 +269,20 @@ pub fn update_considering<const M: usize>(
     s_inv: &SMatrix<f64, M, M>,
     considered: &[usize],
 ) -> ErrorVector {
-    let pht = *p * h.transpose();
+    let hp = h * *p;
+    // P Hᵀ = (H P)ᵀ, P being symmetric.
+    let pht = hp.transpose();
     let mut k = pht * s_inv;
     for &i in considered {
         k.row_mut(i).fill(0.0);
     }
-    // (I − KH) P (I − KH)ᵀ evaluated through the rank-M structure of KH: X = P − K(HP), then
-    // X (I − KH)ᵀ = X − (XHᵀ)Kᵀ — the same expression, a fifth of the operations of two
-    // dense 15 × 15 products.
-    let x = *p - k * (h * *p);
-    *p = x - (x * h.transpose()) * k.transpose() + k * r * k.transpose();
+    // (I − KH) P (I − KH)ᵀ + K R Kᵀ evaluated through the rank-M structure of KH: X = P − K(HP),
+    // then X (I − KH)ᵀ = X − (XHᵀ)Kᵀ with XHᵀ = PHᵀ − K(HPHᵀ) — the same expression, three
+    // N × M × N products instead of two dense N × N × N ones.
+    let hpht = hp * h.transpose();
+    let x = *p - k * hp;
+    let xht = pht - k * hpht;
+    *p = x - (xht - k * r) * k.transpose();
     symmetrise(p);
     k * y
 }
@@ -268,11 +361,12 @@ mod tests {
 
     #[test]
     fn sparse_propagation_equals_the_dense_product() {
-        let iv = Interval {
-            world_from_body: UnitQuaternion::from_euler_angles(0.3, -0.5, 1.2),
-            specific_force_world_m_s2: Vector3::new(0.5, -1.0, 9.9),
-            dt_s: 0.02,
-        };
+        let iv = Interval::steady(
+            UnitQuaternion::from_euler_angles(0.3, -0.5, 1.2),
+            Vector3::new(0.5, -1.0, 9.9),
+            Vector3::new(0.7, -0.2, 1.5),
+            0.02,
+        );
         // A random-looking symmetric positive definite P.
         let a = Cov::from_fn(|i, j| {
             ((i * 7 + j * 13) % 11) as f64 * 0.01 + if i == j { 1.0 } else { 0.0 }
@@ -299,21 +393,21 @@ mod tests {
         let w_body = Vector3::new(0.2, 0.5, -0.3);
         let dt = 1e-3;
         let g = Vector3::new(0.0, 0.0, -9.80665);
-        // One Euler step of the nominal mechanisation with biases removed.
+        // One Euler step of the nominal mechanisation with biases and the gyros' scale and
+        // cross-axis error removed.
         let step = |q: UnitQuaternion<f64>,
                     v: Vector3<f64>,
                     p: Vector3<f64>,
                     bg: Vector3<f64>,
-                    ba: Vector3<f64>| {
-            let q1 = q * UnitQuaternion::from_scaled_axis((w_body - bg) * dt);
+                    ba: Vector3<f64>,
+                    e: Matrix3<f64>| {
+            let q1 = q * UnitQuaternion::from_scaled_axis(
+                (Matrix3::identity() - e) * (w_body - bg) * dt,
+            );
             let a = q * (f_body - ba) + g;
             (q1, v + a * dt, p + v * dt)
         };
-        let iv = Interval {
-            world_from_body: q,
-            specific_force_world_m_s2: q * f_body,
-            dt_s: dt,
-        };
+        let iv = Interval::steady(q, q * f_body, w_body, dt);
         let phi = transition(&iv, &noise());
         let eps = 1e-6;
         for k in 0..N {
@@ -324,16 +418,18 @@ mod tests {
             let dp = Vector3::new(dx[POS], dx[POS + 1], dx[POS + 2]);
             let dbg = Vector3::new(dx[BG], dx[BG + 1], dx[BG + 2]);
             let dba = Vector3::new(dx[BA], dx[BA + 1], dx[BA + 2]);
+            let de = Matrix3::from_row_slice(&dx.as_slice()[SG..SG + 9]);
             let (qe, ve, pe) = step(
                 q,
                 Vector3::zeros(),
                 Vector3::zeros(),
                 Vector3::zeros(),
                 Vector3::zeros(),
+                Matrix3::zeros(),
             );
             // The truth: the estimate perturbed by δx; its biases are the estimate's plus δb.
             let qt0 = UnitQuaternion::from_scaled_axis(att) * q;
-            let (qt, vt, pt) = step(qt0, dv, dp, dbg, dba);
+            let (qt, vt, pt) = step(qt0, dv, dp, dbg, dba, de);
             let att_err = (qt * qe.inverse()).scaled_axis();
             let mut err = ErrorVector::zeros();
             err.fixed_rows_mut::<3>(ATT).copy_from(&att_err);
@@ -344,6 +440,9 @@ mod tests {
             let decay_a = (-dt / noise().accel_bias_tau_s).exp();
             err.fixed_rows_mut::<3>(BG).copy_from(&(dbg * decay_g));
             err.fixed_rows_mut::<3>(BA).copy_from(&(dba * decay_a));
+            // The scale and cross-axis errors are constants.
+            err.fixed_rows_mut::<9>(SG)
+                .copy_from(&dx.fixed_rows::<9>(SG));
             let predicted = phi.column(k) * eps;
             assert!(
                 (err - predicted).norm() < 1e-3 * eps,

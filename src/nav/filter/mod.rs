@@ -31,7 +31,7 @@ use crate::nav::strapdown::{self, Translation};
 use crate::sample::GpsFix;
 use crate::sample::SiSample;
 use aid::{AID_KINDS, AidKind, AidRecord, AidStatus, CHI2_GATE_999};
-use eskf::{ATT, BA, BG, Cov, ErrorVector, Interval, N, POS, ProcessNoise, VEL, skew};
+use eskf::{ATT, BA, BG, Cov, ErrorVector, Interval, N, POS, ProcessNoise, SG, VEL, skew};
 use mag::{MagCheck, MagReference};
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 use rest::{RestDetector, RestSettings};
@@ -137,6 +137,9 @@ struct Epoch {
     /// Rotation turned over the epoch (Σ ω·dt, body frame), rad, for the scale-factor noise:
     /// the net turn, in which the gyros' noise averages out (the sum of |ω|·dt would not).
     turn_rad: Vector3<f64>,
+    /// The same turn resolved for the scale and cross-axis states, sample by sample
+    /// ([`Interval::turn_by_axis_world_rad`]).
+    turn_by_axis_world_rad: [Matrix3<f64>; 3],
     mag_world: Vector3<f64>,
     mag_samples: u32,
     /// Every sample of the epoch was at rest.
@@ -210,6 +213,8 @@ pub struct Filter {
     world_from_body: UnitQuaternion<f64>,
     translation: Translation,
     gyro_bias: Vector3<f64>,
+    /// The gyros' scale and cross-axis error E (see `eskf`): the rate is (I − E)(reading − b).
+    gyro_error: Matrix3<f64>,
     accel_bias: Vector3<f64>,
     p: Cov,
     /// Previous sample's corrected rate, world acceleration and time.
@@ -297,6 +302,27 @@ const COURSE_FROM_FIXES_MAX_SIGMA_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
 /// The most the heading may turn (by the gyros) between the two fixes of a course, rad.
 const COURSE_FROM_FIXES_STRAIGHT_RAD: f64 = 1.0 * std::f64::consts::PI / 180.0;
 
+/// The gyros' scale and cross-axis states (see `eskf`): the plumb line and the compass leave
+/// them alone (a Schmidt consider update, as the zero-velocity update does the heading). Both
+/// measure the attitude with errors that last seconds — a hand's acceleration, a magnet
+/// passed by — and come with the very rotations that make E observable, so E would learn them
+/// as scale errors: tried on BROAD with the consumer figures (2 % sensitivity, 1 % cross-axis)
+/// learnt from every update, the mean inclination went from 0.67° to 1.51° (trial 31: E's y
+/// sensitivity 3.4 % and a z-from-x term of −2.7 % after two minutes of handling). E learns
+/// from the velocity aids — zero velocity, GPS, the non-holonomic constraint — whose errors
+/// are white at the epoch's scale.
+const SCALE_STATES: [usize; 9] = [
+    SG,
+    SG + 1,
+    SG + 2,
+    SG + 3,
+    SG + 4,
+    SG + 5,
+    SG + 6,
+    SG + 7,
+    SG + 8,
+];
+
 /// What the plumb line's horizontal part may show beyond the tilt's 3σ in a GPS run, m/s²:
 /// three times the low-passed noise of a consumer accelerometer (≈ 0.03 m/s² over 2 s) plus
 /// the residual bias wander.
@@ -318,6 +344,7 @@ impl Filter {
             world_from_body: UnitQuaternion::identity(),
             translation: Translation::default(),
             gyro_bias: Vector3::zeros(),
+            gyro_error: Matrix3::zeros(),
             accel_bias: Vector3::zeros(),
             p: Cov::identity(),
             previous: None,
@@ -459,6 +486,7 @@ impl Filter {
         self.world_from_body = world_from_body;
         self.translation = Translation::default();
         self.gyro_bias = Vector3::zeros();
+        self.gyro_error = Matrix3::zeros();
         self.accel_bias = Vector3::zeros();
         self.previous = None;
 
@@ -487,6 +515,16 @@ impl Filter {
         set(POS, [1e-3; 3]);
         set(BG, s.initial_gyro_bias_rad_s.into());
         set(BA, [s.initial_accel_bias_m_s2; 3]);
+        for i in 0..3 {
+            for j in 0..3 {
+                let sigma = if i == j {
+                    s.gyro_sensitivity_sigma[i]
+                } else {
+                    s.gyro_cross_axis_sigma_rad[i]
+                };
+                p[(SG + 3 * i + j, SG + 3 * i + j)] = sigma * sigma;
+            }
+        }
         self.p = p;
         self.epoch = Epoch::start();
         // The rest window's mean is as good a plumb line as a full low-pass.
@@ -526,6 +564,7 @@ impl Filter {
             position_world_m: self.translation.position_world_m,
             gyro_bias_body_rad_s: self.gyro_bias,
             accel_bias_body_m_s2: self.accel_bias,
+            gyro_scale_error_body: self.gyro_error,
             sigma: self.initialized.then(|| Sigma {
                 attitude_world_rad: v3(ATT),
                 velocity_world_m_s: v3(VEL),
@@ -577,7 +616,7 @@ impl Filter {
             return;
         }
 
-        let rate = imu.gyro_body_rad_s - self.gyro_bias;
+        let rate = (Matrix3::identity() - self.gyro_error) * (imu.gyro_body_rad_s - self.gyro_bias);
         let force = imu.accel_body_m_s2 - self.accel_bias;
         let Some((rate0, accel0, t0)) = self.previous else {
             let accel = strapdown::accel_world_m_s2(&self.world_from_body, &force);
@@ -615,6 +654,13 @@ impl Filter {
         e.specific_force_world += force_world;
         e.gyro_raw_body += imu.gyro_body_rad_s;
         e.turn_rad += rate * dt;
+        for (sum, share) in e
+            .turn_by_axis_world_rad
+            .iter_mut()
+            .zip(eskf::turn_by_axis(&c, &(rate * dt)))
+        {
+            *sum += share;
+        }
         if let Some(m) = mag {
             e.mag_world += c * m;
             e.mag_samples += 1;
@@ -717,11 +763,12 @@ impl Filter {
         let iv = Interval {
             world_from_body: self.world_from_body,
             specific_force_world_m_s2: e.specific_force_world / n,
+            turn_by_axis_world_rad: e.turn_by_axis_world_rad,
             dt_s: e.dt_s,
         };
         eskf::propagate(&mut self.p, &iv, &self.noise);
-        // Scale-factor uncertainty: a random walk in the angle turned (see the settings). The
-        // scale error multiplies the true turn; the measured one also holds the gyros' white
+        // The scale error the states E do not model (the nonlinearity): a random walk in the
+        // angle turned (see the settings). The scale error multiplies the true turn; the measured one also holds the gyros' white
         // noise, whose 3-D turn over the epoch has a per-axis σ of d·√T. Its part up to three
         // times that norm's RMS (3·√3·d·√T, beyond which noise alone goes once in 10⁵ epochs)
         // is taken off: at rest, and on a car's straights, the noise fed this term 100× the
@@ -868,8 +915,7 @@ impl Filter {
         let dx = if self.heading_known || considered.contains(&(ATT + 2)) {
             eskf::update_considering(&mut self.p, h, r, y, &s_inv, considered)
         } else {
-            // Callers consider at most two states of their own.
-            let mut with_heading = [0; 4];
+            let mut with_heading = [0; N];
             with_heading[..considered.len()].copy_from_slice(considered);
             with_heading[considered.len()] = ATT + 2;
             let all = &with_heading[..=considered.len()];
@@ -891,6 +937,8 @@ impl Filter {
         self.translation.velocity_world_m_s += v(VEL);
         self.translation.position_world_m += v(POS);
         self.gyro_bias += v(BG);
+        let d_gyro_error = Matrix3::from_row_slice(&dx.as_slice()[SG..SG + 9]);
+        self.gyro_error += d_gyro_error;
         self.accel_bias += v(BA);
         // The plumb line's past samples were resolved with the old attitude: turn them too.
         let turn = UnitQuaternion::from_scaled_axis(dtheta);
@@ -908,7 +956,7 @@ impl Filter {
         // The previous sample's corrected rate carries the old gyro bias; the next interval's
         // two-sample step starts from the corrected one.
         if let Some((rate, accel, t)) = self.previous {
-            self.previous = Some((rate - v(BG), accel, t));
+            self.previous = Some((rate - v(BG) - d_gyro_error * rate, accel, t));
         }
     }
 
@@ -1040,7 +1088,8 @@ impl Filter {
             let turn = -skew(&lever_velocity);
             h.fixed_view_mut::<2, 3>(0, ATT)
                 .copy_from(&turn.fixed_view::<2, 3>(0, 0));
-            // And the gyro bias the rate is corrected by: ω = ω̃ − b, so δ(ω × l) = [l]× δb.
+            // And the gyro bias the rate is corrected by: ω = ω̃ − b, so δ(ω × l) = [l]× δb
+            // (the scale states' share, [l]× δE ω, is 2 % of an already small term: left out).
             let bias = c * skew(&self.settings.gps.lever_arm_body_m);
             h.fixed_view_mut::<2, 3>(0, BG)
                 .copy_from(&bias.fixed_view::<2, 3>(0, 0));
@@ -1404,7 +1453,7 @@ impl Filter {
         let dilution = (2.0 * tau / epoch_s.max(1e-6)).max(1.0);
         let r = Matrix3::identity() * (sigma2 * dilution);
         let y = f_world - up;
-        self.try_update(&mut rec, &h, &r, &y);
+        self.try_update_considering(&mut rec, &h, &r, &y, &SCALE_STATES);
         rec
     }
 
@@ -1430,7 +1479,7 @@ impl Filter {
                 h[(0, ATT + 2)] = 1.0;
                 let r = SMatrix::<f64, 1, 1>::new(self.settings.mag.heading_sigma_rad.powi(2));
                 let y = SVector::<f64, 1>::new(error_rad);
-                self.try_update(&mut rec, &h, &r, &y);
+                self.try_update_considering(&mut rec, &h, &r, &y, &SCALE_STATES);
             }
         }
         rec
@@ -1864,13 +1913,10 @@ mod tests {
         assert!(f.solution().position_world_m.norm() == 0.0);
     }
 
-    #[test]
-    fn the_covariance_stays_symmetric_and_positive_definite_while_tumbling() {
-        // Tumbling about all three axes at up to 200 °/s for a minute, no rest.
-        let (mut f, mut t) = aligned(
-            &UnitQuaternion::identity(),
-            FilterSettings::for_unknown_imu(),
-        );
+    /// Tumbling about all three axes at up to 200 °/s for a minute, no rest; returns the
+    /// filter and the true attitude at the end.
+    fn tumbled(settings: FilterSettings) -> (Filter, UnitQuaternion<f64>) {
+        let (mut f, mut t) = aligned(&UnitQuaternion::identity(), settings);
         let mut q = UnitQuaternion::identity();
         let mut ev = Vec::new();
         let dt = 0.005;
@@ -1887,15 +1933,82 @@ mod tests {
             f.process(&s, &mut ev);
             t += dt;
         }
+        (f, q)
+    }
+
+    #[test]
+    fn the_scale_states_learn_a_gyros_sensitivity_error_from_the_rests_between_turns() {
+        // The foot walk's consumer IMU, whose x gyro reads 0.4 % high (its datasheet's
+        // ±0.5 %): rolled by 90° and back, resting 3 s after each turn, for a minute. Each
+        // turn leaves a tilt error of 0.36°, which each rest's zero-velocity updates see; the
+        // turns' rates tell that it was the x gyro's scale and not its bias.
+        let (board, _) = crate::board::BoardDescription::builtin("icm42688").expect("built in");
+        let settings = FilterSettings::from_board(&board);
+        let prior = settings.gyro_sensitivity_sigma.x;
+        let (mut f, mut t) = aligned(&UnitQuaternion::identity(), settings);
+        let sensitivity_error = 0.004;
+        let dt = 0.005;
+        let mut q = UnitQuaternion::identity();
+        let mut w_prev = Vector3::zeros();
+        let mut ev = Vec::new();
+        for _ in 0..8 {
+            let quarter = std::f64::consts::FRAC_PI_2;
+            for (rate, secs) in [(quarter, 1.0), (0.0, 3.0), (-quarter, 1.0), (0.0, 3.0)] {
+                for _ in 0..(secs / dt) as usize {
+                    let w = Vector3::new(rate, 0.0, 0.0);
+                    q = crate::nav::strapdown::quaternion_step(&q, &w_prev, &w, dt);
+                    w_prev = w;
+                    t += dt;
+                    let mut s = sample(t, &q, w);
+                    s.gyro_body_rad_s.x *= 1.0 + sensitivity_error;
+                    f.process(&s, &mut ev);
+                }
+            }
+        }
+        let estimate = f.gyro_error[(0, 0)];
+        let sigma = f.covariance()[(SG, SG)].sqrt();
+        assert!(
+            sigma < prior / 3.0,
+            "σ {sigma} of a prior {prior}: not learnt"
+        );
+        assert!(
+            (estimate - sensitivity_error).abs() < 3.0 * sigma,
+            "E_xx {estimate} ± {sigma}, truth {sensitivity_error}"
+        );
+        // The rate is corrected by it: the attitude ends within a tenth of a turn's error.
+        let tilt_deg = f.solution().tilt_error_rad(&q).to_degrees();
+        assert!(tilt_deg < 0.036, "tilt error {tilt_deg}°");
+    }
+
+    #[test]
+    fn the_covariance_stays_symmetric_and_positive_definite_while_tumbling() {
+        // An IMU without a board description: the scale and cross-axis states are off (σ 0),
+        // so P is definite on the other 15 and exactly zero on those nine.
+        let (f, q) = tumbled(FilterSettings::for_unknown_imu());
         let p = f.covariance();
         assert!(p.iter().all(|v| v.is_finite()));
         assert_eq!(*p, p.transpose());
-        assert!(p.cholesky().is_some(), "P lost positive definiteness");
+        let active = p.fixed_view::<SG, SG>(0, 0).into_owned();
+        assert!(active.cholesky().is_some(), "P lost positive definiteness");
+        assert!(p.columns(SG, 9).iter().all(|&v| v == 0.0));
+        assert_eq!(f.gyro_error, Matrix3::zeros());
         let sol = f.solution();
         assert!(
             sol.tilt_error_rad(&q).to_degrees() < 1.0,
             "{}",
             sol.tilt_error_rad(&q).to_degrees()
         );
+        // A board described by its file (the consumer IMU of the foot walk: ±2000 °/s) has
+        // them on: all 24 stay a covariance.
+        let (board, _) = crate::board::BoardDescription::builtin("icm42688").expect("built in");
+        let (f, q) = tumbled(FilterSettings::from_board(&board));
+        let p = f.covariance();
+        assert!(p.iter().all(|v| v.is_finite()));
+        assert_eq!(*p, p.transpose());
+        assert!(
+            p.cholesky().is_some(),
+            "P lost positive definiteness with E"
+        );
+        assert!(f.solution().tilt_error_rad(&q).to_degrees() < 1.0);
     }
 }

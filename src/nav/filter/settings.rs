@@ -154,11 +154,17 @@ pub struct FilterSettings {
     /// Null, if any).
     pub initial_gyro_bias_rad_s: nalgebra::Vector3<f64>,
     pub initial_accel_bias_m_s2: f64,
-    /// Gyro scale-factor uncertainty, fraction: the attitude error a rotation leaves (1 % of
-    /// the angle turned for 1 %). A scale error is constant over a turn, not white noise, so
-    /// it enters the covariance as a random walk in the angle turned with a 1 rad
-    /// correlation: variance σ²·|Δθ|·1 rad per interval, which over a turn of 1 rad gives
-    /// the (σ·Δθ)² of a constant error.
+    /// 1 σ of each gyro's sensitivity error (the diagonal of the scale and cross-axis states
+    /// E, see `eskf`), per body axis, fraction, at Initialize.
+    pub gyro_sensitivity_sigma: nalgebra::Vector3<f64>,
+    /// 1 σ of each gyro's cross-axis terms (E's off-diagonal: the tilt of its sensitive axis
+    /// towards each of the other two), per body axis (E's row), rad, at Initialize.
+    pub gyro_cross_axis_sigma_rad: nalgebra::Vector3<f64>,
+    /// The gyros' scale error that the linear states E do not model, fraction: the
+    /// nonlinearity, whose share of a rate changes with the rate. It is constant over a turn,
+    /// not white noise, so it enters the covariance as a random walk in the angle turned with
+    /// a 1 rad correlation: variance σ²·|Δθ|·1 rad per interval, which over a turn of 1 rad
+    /// gives the (σ·Δθ)² of a constant error.
     pub gyro_scale_sigma: f64,
     /// Accelerometer scale-factor and cross-axis uncertainty, fraction: the velocity error an
     /// acceleration leaves (ε·Δv). Like the gyros' term, a random walk in the velocity change
@@ -179,6 +185,19 @@ pub struct FilterSettings {
 fn scale_error(p: &crate::board::PartErrors) -> f64 {
     let (lo, hi) = p.sensitivity_error_range;
     lo.abs().max(hi.abs()) + p.nonlinearity
+}
+
+/// RMS of a sensitivity error drawn evenly from the part's range (about zero, as the filter
+/// starts from E = 0): √((lo² + lo·hi + hi²)/3).
+fn sensitivity_rms(p: &crate::board::PartErrors) -> f64 {
+    let (lo, hi) = p.sensitivity_error_range;
+    ((lo * lo + lo * hi + hi * hi) / 3.0).sqrt()
+}
+
+/// RMS of one tilt angle of a sensitive axis: the die's and the board's misalignment, each
+/// drawn evenly from ± its figure (the simulator's model; a datasheet gives the bound).
+fn cross_axis_rms(p: &crate::board::PartErrors, board_rad: f64) -> f64 {
+    ((p.misalignment_rad.powi(2) + board_rad.powi(2)) / 3.0).sqrt()
 }
 
 /// Geometric centre (in log time) of a flicker band: the correlation time of the one
@@ -211,8 +230,8 @@ impl FilterSettings {
         // The bias states are per body axis, so each gyro keeps its own part's figure (the
         // white noise drives the world-frame attitude error, where only an isotropic figure
         // stays diagonal: the worst part's).
-        let [wx, wy, wz] = [Channel::Wx, Channel::Wy, Channel::Wz]
-            .map(|c| board.part_errors(c).bias_instability_si);
+        let gyro_parts = [Channel::Wx, Channel::Wy, Channel::Wz].map(|c| board.part_errors(c));
+        let [wx, wy, wz] = gyro_parts.map(|p| p.bias_instability_si);
         let noise = ProcessNoise {
             gyro_rad_s_rt_hz: worst(g, &|p| p.noise_density_si_per_sqrt_hz),
             accel_m_s2_rt_hz: worst(a, &|p| p.noise_density_si_per_sqrt_hz),
@@ -233,8 +252,13 @@ impl FilterSettings {
             // After the seed's Null the biases left are the wander since (≈ its σ).
             initial_gyro_bias_rad_s: noise.gyro_bias_rad_s,
             initial_accel_bias_m_s2: noise.accel_bias_m_s2,
-            // Sensitivity error after the seed's calibration plus the nonlinearity.
-            gyro_scale_sigma: worst(g, &scale_error),
+            // The sensitivity error after the seed's calibration and the axes' tilts are the
+            // states'; the random walk keeps the nonlinearity.
+            gyro_sensitivity_sigma: gyro_parts.map(sensitivity_rms).into(),
+            gyro_cross_axis_sigma_rad: gyro_parts
+                .map(|p| cross_axis_rms(p, board.board_misalignment_rad))
+                .into(),
+            gyro_scale_sigma: worst(g, &|p| p.nonlinearity),
             // Sensitivity error, nonlinearity, and the tilt of the sensitive axes (die and board
             // mounting: a cross-axis sensitivity of tan(angle)).
             accel_scale_sigma: worst(a, &|p| {
@@ -289,6 +313,15 @@ impl FilterSettings {
             // accelerometer zero offset of a few mg that no level Null removed.
             initial_gyro_bias_rad_s: nalgebra::Vector3::repeat(0.05f64.to_radians()),
             initial_accel_bias_m_s2: 5e-3 * g,
+            // The scale and cross-axis states are off (σ 0: they stay zero and move nothing):
+            // nothing says what the IMU of a log is, and its errors are left to the random
+            // walk below. With the consumer datasheets' figures (2 % sensitivity, 1 %
+            // cross-axis as 1 σ) they learnt nothing a log shows: BROAD's five trials 0.67° /
+            // 1.38° → 0.71° / 8.1° (inclination / heading; the magnet of trial 33 fixed to the
+            // board let its heading run off under the larger σ), the foot walk read as a log
+            // (95th percentile over 20 units) 0.41 % → 0.43 %.
+            gyro_sensitivity_sigma: nalgebra::Vector3::zeros(),
+            gyro_cross_axis_sigma_rad: nalgebra::Vector3::zeros(),
             // Consumer gyros: ±1–3 % sensitivity tolerance after factory trim (the datasheets
             // above); 2 %.
             gyro_scale_sigma: 0.02,
