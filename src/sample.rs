@@ -103,6 +103,10 @@ impl Truth {
 pub struct SensorBias {
     pub accel_m_s2: Vector3<f64>,
     pub gyro_rad_s: Vector3<f64>,
+    /// The gyros' true scale and cross-axis error E, as the filter's states define it (they
+    /// read (I + E)·ω): row i is gyro i's sensitive axis times its sensitivity, less its
+    /// nominal axis. The nonlinearity is not in it.
+    pub gyro_scale_error: nalgebra::Matrix3<f64>,
 }
 
 /// The Cockpit's buttons (seed §5.3.1), from a key press or a scenario's schedule.

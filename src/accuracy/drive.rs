@@ -49,6 +49,11 @@ pub struct DriveResult {
     /// Position and velocity NEES at `NEES_AT_S`.
     pub nees_position: [f64; 5],
     pub nees_velocity: [f64; 5],
+    /// At the end of the drive, each gyro's sensitivity error (E's diagonal): the estimate's
+    /// error over its σ, and the error and the truth themselves (fraction).
+    pub gyro_scale_sigmas: [f64; 3],
+    pub gyro_scale_error: [f64; 3],
+    pub gyro_scale_truth: [f64; 3],
 }
 
 /// The drive over one seed, with or without the outage and the non-holonomic constraint.
@@ -76,6 +81,9 @@ pub fn run(
         outage_error_m: [f64::NAN; 2],
         nees_position: [f64::NAN; 5],
         nees_velocity: [f64::NAN; 5],
+        gyro_scale_sigmas: [f64::NAN; 3],
+        gyro_scale_error: [f64::NAN; 3],
+        gyro_scale_truth: [f64::NAN; 3],
     };
     let mut events = Vec::new();
     let mut t_init = None;
@@ -115,6 +123,16 @@ pub fn run(
                         .xy()
                         .norm(),
                 ];
+                if let (Some(b), Some(sigma)) = (truth.sensor_bias, filt.sigma) {
+                    // Overwritten at every sample: what is left is the end of the drive.
+                    for k in 0..3 {
+                        let truth_k = b.gyro_scale_error[(k, k)];
+                        let err = filt.gyro_scale_error_body[(k, k)] - truth_k;
+                        out.gyro_scale_error[k] = err;
+                        out.gyro_scale_truth[k] = truth_k;
+                        out.gyro_scale_sigmas[k] = err.abs() / sigma.gyro_scale_error_body[(k, k)];
+                    }
+                }
                 if outage && outage_next < 2 && t >= OUTAGE_S.0 + OUTAGE_READ_S[outage_next] {
                     out.outage_error_m[outage_next] = err[1];
                     outage_next += 1;

@@ -436,6 +436,30 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
             target_line(&format!("{indent}{name}"), &v, unit, "", target)?;
         }
     }
+    // The scale states of the filter: how well the drive's turns taught them, and whether
+    // their σ tells the truth (the same binomial reading as the gyro biases at rest).
+    let within: usize = runs
+        .iter()
+        .map(|r| r.gyro_scale_sigmas.iter().filter(|&&s| s <= 2.0).count())
+        .sum();
+    let axes = 3 * n;
+    let (lo, hi) = binomial_range_95(axes, 0.9545);
+    let rms = |pick: fn(&drive::DriveResult) -> [f64; 3]| {
+        let v: Vec<f64> = runs.iter().flat_map(pick).collect();
+        100.0 * (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
+    };
+    outln!(
+        "  the gyros' sensitivity errors at the end (the scale states' diagonal, without --nhc): error RMS {:.2} % of the units' {:.2} %; within 2σ {within} of {axes} ({lo}–{hi} expected): {}",
+        rms(|r| r.gyro_scale_error),
+        rms(|r| r.gyro_scale_truth),
+        if (lo..=hi).contains(&within) {
+            "consistent"
+        } else if within > hi {
+            "cautious"
+        } else {
+            "OVER-CONFIDENT"
+        }
+    )?;
     outln!(
         "\nGPS outage {:.0}–{:.0} s, horizontal error into it, 95th percentile [worst] over the seeds",
         drive::OUTAGE_S.0,

@@ -17,6 +17,8 @@ pub struct Sigma {
     pub position_east_north_m2: f64,
     pub gyro_bias_body_rad_s: Vector3<f64>,
     pub accel_bias_body_m_s2: Vector3<f64>,
+    /// Of each element of the gyros' scale and cross-axis error E (fraction).
+    pub gyro_scale_error_body: Matrix3<f64>,
 }
 
 impl Sigma {
@@ -104,6 +106,7 @@ mod tests {
             position_east_north_m2: cov_m2,
             gyro_bias_body_rad_s: Vector3::zeros(),
             accel_bias_body_m_s2: Vector3::zeros(),
+            gyro_scale_error_body: Matrix3::zeros(),
         }
     }
 

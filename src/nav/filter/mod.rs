@@ -572,6 +572,7 @@ impl Filter {
                 position_east_north_m2: self.p[(POS, POS + 1)],
                 gyro_bias_body_rad_s: v3(BG),
                 accel_bias_body_m_s2: v3(BA),
+                gyro_scale_error_body: Matrix3::from_fn(|i, j| d[SG + 3 * i + j]),
             }),
         }
     }

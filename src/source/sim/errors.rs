@@ -280,6 +280,22 @@ pub struct BoardErrors {
 }
 
 impl BoardErrors {
+    /// The gyros' scale and cross-axis error E of this unit (see `SensorBias`): row i is
+    /// (1 + sᵢ)·aᵢᵀ − eᵢᵀ, aᵢ the sensitive axis and sᵢ the sensitivity error of gyro i.
+    pub fn gyro_scale_error(&self) -> nalgebra::Matrix3<f64> {
+        let mut e = nalgebra::Matrix3::zeros();
+        for (i, ch) in [Channel::Wx, Channel::Wy, Channel::Wz]
+            .into_iter()
+            .enumerate()
+        {
+            let c = &self.channels[ch.index()];
+            let mut row = c.axis_body * (1.0 + c.sensitivity_error);
+            row[i] -= 1.0;
+            e.set_row(i, &row.transpose());
+        }
+        e
+    }
+
     /// Draw a board unit's errors from its parts' figures.
     pub fn draw<R: Rng>(board: &BoardDescription, switches: ErrorSwitches, rng: &mut R) -> Self {
         let mut channels = [ChannelErrors::default(); CHANNEL_COUNT];
@@ -520,6 +536,33 @@ mod tests {
             "{}",
             dev(1f64.to_radians())
         );
+    }
+
+    #[test]
+    fn the_gyros_scale_error_is_what_they_read_beyond_the_rate() {
+        // (I + E)·ω is what each gyro puts out for a rate ω, noise, offset and bow aside.
+        let board = BoardDescription::seed();
+        let e = BoardErrors::draw(
+            &board,
+            ErrorSwitches::default(),
+            &mut rand_pcg::Pcg64Mcg::seed_from_u64(3),
+        );
+        let m = e.gyro_scale_error();
+        let w = Vector3::new(0.3, -0.2, 0.1);
+        for (i, ch) in [Channel::Wx, Channel::Wy, Channel::Wz]
+            .into_iter()
+            .enumerate()
+        {
+            let c = &e.channels[ch.index()];
+            // The simulator's own path: the rate along the sensitive axis (as `SimBoard`
+            // projects it), through the sensor's output less its zero offset; its cubic bow
+            // at 17 °/s is below 1e-4 rad/s.
+            let reads = e.sensor_output(ch, c.axis_body.dot(&w)) - c.zero_offset_si;
+            assert!((reads - (w + m * w)[i]).abs() < 1e-4, "{ch:?}");
+            // The diagonal is the sensitivity error to within the tilt's second order.
+            assert!((m[(i, i)] - c.sensitivity_error).abs() < 1e-3);
+        }
+        assert!(m != nalgebra::Matrix3::zeros());
     }
 
     #[test]

@@ -230,6 +230,7 @@ impl SimBoard {
             sensor_bias: Some(crate::sample::SensorBias {
                 accel_m_s2: Vector3::new(bias(Channel::Ax), bias(Channel::Ay), bias(Channel::Az)),
                 gyro_rad_s: Vector3::new(bias(Channel::Wx), bias(Channel::Wy), bias(Channel::Wz)),
+                gyro_scale_error: self.errors.gyro_scale_error(),
             }),
             ..k.truth
         };
