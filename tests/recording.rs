@@ -1513,6 +1513,26 @@ fn the_main_job_runs_the_filter_beside_the_levelling_and_logs_its_diagnostics() 
     );
     // The true biases beside the estimates, and the filter's start in the event log.
     assert!(rec.entity(&paths::truth_path(paths::GYRO_BIAS)).rows > 0);
+    // The gyros' sensitivity errors: the filter's (x, y, z and their ±1σ, %) beside the
+    // unit's true ones, which the seed's ±2 % bound.
+    let scale = rec.entity(&paths::mode_path(ModeId::Filter, paths::GYRO_SCALE));
+    let last = scale.scalars.last().unwrap();
+    assert_eq!(last.len(), 9);
+    assert!(
+        last.iter().all(|v| v.is_finite() && v.abs() < 5.0),
+        "{last:?}"
+    );
+    assert!(last[3] - last[4] > 0.0, "a +1σ above the −1σ: {last:?}");
+    let truth = rec.entity(&paths::truth_path(paths::GYRO_SCALE));
+    assert!(truth.rows > 0);
+    assert!(
+        truth
+            .scalars
+            .last()
+            .unwrap()
+            .iter()
+            .all(|v| v.abs() <= 2.0 + 1e-9)
+    );
     let events = rec.entity(paths::EVENTS).texts.join("\n");
     assert!(events.contains("filter: started, tilted"), "{events}");
 }

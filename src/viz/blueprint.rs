@@ -85,6 +85,15 @@ pub fn default_blueprint(channels: RawChannels, truth: bool, modes: &[ModeId]) -
                 .with_contents(accel)
                 .into(),
         );
+        let mut scale = vec![mode_path(ModeId::Filter, paths::GYRO_SCALE)];
+        if truth {
+            scale.push(truth_path(paths::GYRO_SCALE));
+        }
+        nav_tabs.push(
+            TimeSeriesView::new("Gyro sensitivity error (%)")
+                .with_contents(scale)
+                .into(),
+        );
         nav_tabs.push(series(
             "Filter σ (attitude °, position m)",
             &[

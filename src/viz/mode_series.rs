@@ -118,7 +118,10 @@ impl TruthBias {
             None => gap,
         };
         let g = g.map(f64::to_degrees);
-        self.series.push(t_s, &[g.as_slice(), a.as_slice()]);
+        // The sensitivity errors are constants of the unit: no Null touches them.
+        let scale = b.gyro_scale_error.diagonal() * 100.0;
+        self.series
+            .push(t_s, &[g.as_slice(), a.as_slice(), scale.as_slice()]);
     }
 }
 
@@ -237,6 +240,13 @@ impl NavSeries {
                     &bias_colors,
                 )?;
                 entities.push((mode_path(mode, paths::ACCEL_BIAS), 9));
+                names(
+                    rec,
+                    &mode_path(mode, paths::GYRO_SCALE),
+                    &bias_names(&["x", "y", "z"]),
+                    &bias_colors,
+                )?;
+                entities.push((mode_path(mode, paths::GYRO_SCALE), 9));
             }
             list.push(ModeSeries {
                 mode,
@@ -262,11 +272,18 @@ impl NavSeries {
                 &bias_names(&["x", "y", "z"]),
                 &true_shades,
             )?;
+            names(
+                rec,
+                &truth_path(paths::GYRO_SCALE),
+                &bias_names(&["x", "y", "z"]),
+                &true_shades,
+            )?;
         }
         let truth_bias = TruthBias {
             series: SeriesList::new(vec![
                 (truth_path(paths::GYRO_BIAS), 3),
                 (truth_path(paths::ACCEL_BIAS), 3),
+                (truth_path(paths::GYRO_SCALE), 3),
             ]),
             null_sum: (Vector3::zeros(), Vector3::zeros(), 0),
             null_mean: None,
@@ -394,6 +411,8 @@ impl NavSeries {
                 let b = vec![f64::NAN; bw];
                 let mut rows: Vec<&[f64]> = vec![&a, &a, &a, &nan3, &nan3, &[f64::NAN; 4], &b];
                 if m.banded {
+                    // The accelerometer bias and the gyros' sensitivity errors, 9 wide each.
+                    rows.push(&b);
                     rows.push(&b);
                 }
                 m.series.push(t_s, &rows);
@@ -455,6 +474,12 @@ impl NavSeries {
             gb.resize(bias_width(banded), f64::NAN);
             let mut ab = band(sol.accel_bias_body_m_s2, sd_a, 1.0);
             ab.resize(9, f64::NAN);
+            let mut gs = band(
+                sol.gyro_scale_error_body.diagonal(),
+                sol.sigma.map(|sg| sg.gyro_scale_error_body.diagonal()),
+                100.0,
+            );
+            gs.resize(9, f64::NAN);
             let (vv, pp) = ([v.x, v.y, v.z], [p.x, p.y, p.z]);
             let mut rows: Vec<&[f64]> = vec![
                 &att[0][..aw],
@@ -467,6 +492,7 @@ impl NavSeries {
             ];
             if banded {
                 rows.push(&ab);
+                rows.push(&gs);
             }
             m.series.push(t_s, &rows);
         }

@@ -73,6 +73,9 @@ pub const POSITION: &str = "position_m";
 pub const POSITION_ERROR: &str = "position_error_m";
 pub const GYRO_BIAS: &str = "gyro_bias_deg_s";
 pub const ACCEL_BIAS: &str = "accel_bias_m_s2";
+/// The gyros' sensitivity errors (the filter's scale states' diagonal; the simulator's
+/// truth), %.
+pub const GYRO_SCALE: &str = "gyro_scale_pct";
 pub const TRUTH: &str = "nav/truth";
 pub const NAV_LEVELLING_CORRECTION: &str = "nav/levelling/correction_deg_s";
 pub const NAV_LEVELLING_TILT: &str = "nav/levelling/tilt_error_deg";
