@@ -1,5 +1,5 @@
 //! The error-state Kalman filter as a navigation mode: the quaternion strapdown of
-//! `nav::strapdown` carries the nominal state at every sample; the 15-state error filter of
+//! `nav::strapdown` carries the nominal state at every sample; the 24-state error filter of
 //! [`eskf`] keeps its covariance and corrects it from the aid sources — gravity as the plumb
 //! line, the magnetometer as a compass, and zero velocity and zero rate at rest — each update
 //! injected into the nominal state and the error reset (Solà 2017, §6–7). What the thesis
