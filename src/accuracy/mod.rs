@@ -438,12 +438,7 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
     }
     // The scale states of the filter: how well the drive's turns taught them, and whether
     // their σ tells the truth (the same binomial reading as the gyro biases at rest).
-    let within: usize = runs
-        .iter()
-        .map(|r| r.gyro_scale_sigmas.iter().filter(|&&s| s <= 2.0).count())
-        .sum();
-    let axes = 3 * n;
-    let (lo, hi) = binomial_range_95(axes, 0.9545);
+    let (within, axes, lo, hi) = within_two_sigma(runs.iter().map(|r| &r.gyro_scale_sigmas));
     let rms = |pick: fn(&drive::DriveResult) -> [f64; 3]| {
         let v: Vec<f64> = runs.iter().flat_map(pick).collect();
         100.0 * (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
@@ -452,13 +447,11 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         "  the gyros' sensitivity errors at the end (the scale states' diagonal, without --nhc): error RMS {:.2} % of the units' {:.2} %; within 2σ {within} of {axes} ({lo}–{hi} expected): {}",
         rms(|r| r.gyro_scale_error),
         rms(|r| r.gyro_scale_truth),
-        if (lo..=hi).contains(&within) {
-            "consistent"
-        } else if within > hi {
-            "cautious"
-        } else {
-            "OVER-CONFIDENT"
-        }
+        binomial_verdict(
+            within,
+            (lo, hi),
+            ["consistent", "cautious", "OVER-CONFIDENT"]
+        )
     )?;
     outln!(
         "\nGPS outage {:.0}–{:.0} s, horizontal error into it, 95th percentile [worst] over the seeds",
@@ -504,6 +497,37 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         outln!("  {name:<10} {}", cells.join(", "))?;
     }
     Ok(())
+}
+
+/// How many of the runs' per-axis |error|/σ lie within 2σ, of how many axes, and the range a
+/// truthful σ gives 95 % of the time: a Gaussian error lies within 2σ 95.45 % of the time,
+/// so even a filter whose σ tells the truth has some axes outside — the verdict is whether
+/// the count is one a binomial of that probability gives.
+fn within_two_sigma<'a>(
+    sigmas: impl Iterator<Item = &'a [f64; 3]>,
+) -> (usize, usize, usize, usize) {
+    let (mut within, mut axes) = (0, 0);
+    for s in sigmas {
+        within += s.iter().filter(|&&s| s <= 2.0).count();
+        axes += 3;
+    }
+    let (lo, hi) = binomial_range_95(axes, 0.9545);
+    (within, axes, lo, hi)
+}
+
+/// The word for a count against its binomial range: `[inside, above, below]`.
+fn binomial_verdict(
+    within: usize,
+    (lo, hi): (usize, usize),
+    words: [&'static str; 3],
+) -> &'static str {
+    if (lo..=hi).contains(&within) {
+        words[0]
+    } else if within > hi {
+        words[1]
+    } else {
+        words[2]
+    }
 }
 
 /// One read-out line: the filter's median [worst] over the seeds, the levelling's median, the
@@ -563,25 +587,11 @@ fn attitude_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         max(&wander)
     )?;
     line("heading drift", &head, "°", "1.1–1.5°", 0.2)?;
-    let within: usize = still
-        .iter()
-        .map(|r| r.gyro_bias_sigmas.iter().filter(|&&s| s <= 2.0).count())
-        .sum();
-    // A Gaussian error lies within 2σ 95.45 % of the time, so even a filter whose σ tells the
-    // truth has some axes outside: the verdict is whether the count is one a binomial of that
-    // probability gives 95 % of the time.
-    let axes = 3 * n;
-    let (lo, hi) = binomial_range_95(axes, 0.9545);
+    let (within, axes, lo, hi) = within_two_sigma(still.iter().map(|r| &r.gyro_bias_sigmas));
     outln!(
         "  gyro bias within 2σ of the truth at 30 s: {within} of {axes} axes ({:.0} %; a Gaussian error is within 2σ 95.4 % of the time, so {lo}–{hi} of {axes}): {}",
         100.0 * within as f64 / axes as f64,
-        if (lo..=hi).contains(&within) {
-            "meets"
-        } else if within > hi {
-            "cautious"
-        } else {
-            "MISSES"
-        }
+        binomial_verdict(within, (lo, hi), ["meets", "cautious", "MISSES"])
     )?;
     outln!(
         "\ndynamic, tilt RMS from Initialize to the end    filter              levelling    seed      target"

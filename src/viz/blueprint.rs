@@ -76,24 +76,17 @@ pub fn default_blueprint(channels: RawChannels, truth: bool, modes: &[ModeId]) -
         overlay("Gyro bias (°/s)", paths::GYRO_BIAS, truth),
     ];
     if modes.contains(&ModeId::Filter) {
-        let mut accel = vec![mode_path(ModeId::Filter, paths::ACCEL_BIAS)];
-        if truth {
-            accel.push(truth_path(paths::ACCEL_BIAS));
+        // What only the filter estimates, beside the truth.
+        for (name, leaf) in [
+            ("Accelerometer bias (m/s²)", paths::ACCEL_BIAS),
+            ("Gyro sensitivity error (%)", paths::GYRO_SCALE),
+        ] {
+            let mut contents = vec![mode_path(ModeId::Filter, leaf)];
+            if truth {
+                contents.push(truth_path(leaf));
+            }
+            nav_tabs.push(TimeSeriesView::new(name).with_contents(contents).into());
         }
-        nav_tabs.push(
-            TimeSeriesView::new("Accelerometer bias (m/s²)")
-                .with_contents(accel)
-                .into(),
-        );
-        let mut scale = vec![mode_path(ModeId::Filter, paths::GYRO_SCALE)];
-        if truth {
-            scale.push(truth_path(paths::GYRO_SCALE));
-        }
-        nav_tabs.push(
-            TimeSeriesView::new("Gyro sensitivity error (%)")
-                .with_contents(scale)
-                .into(),
-        );
         nav_tabs.push(series(
             "Filter σ (attitude °, position m)",
             &[

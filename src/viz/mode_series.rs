@@ -233,20 +233,12 @@ impl NavSeries {
                 (mode_path(mode, paths::GYRO_BIAS), bw),
             ];
             if banded {
-                names(
-                    rec,
-                    &mode_path(mode, paths::ACCEL_BIAS),
-                    &bias_names(&["x", "y", "z"]),
-                    &bias_colors,
-                )?;
-                entities.push((mode_path(mode, paths::ACCEL_BIAS), 9));
-                names(
-                    rec,
-                    &mode_path(mode, paths::GYRO_SCALE),
-                    &bias_names(&["x", "y", "z"]),
-                    &bias_colors,
-                )?;
-                entities.push((mode_path(mode, paths::GYRO_SCALE), 9));
+                // What only a mode with a covariance (the filter) estimates.
+                for leaf in [paths::ACCEL_BIAS, paths::GYRO_SCALE] {
+                    let path = mode_path(mode, leaf);
+                    names(rec, &path, &bias_names(&["x", "y", "z"]), &bias_colors)?;
+                    entities.push((path, 9));
+                }
             }
             list.push(ModeSeries {
                 mode,

@@ -26,9 +26,9 @@
 //! of each sensitive axis towards the others (Groves §4.4.2, the "scale factor and
 //! cross-coupling" states of §14.2.7). They are constants of the part, a random constant here
 //! (no driving noise), and observable only while the board turns: a sustained rotation's error
-//! is coherent — 2 % of 50 °/s is 1 °/s for as long as the turn lasts — which the gravity,
-//! velocity and zero-velocity updates see and the states then learn, where a noise model can
-//! only cover it with a worst case.
+//! is coherent — 2 % of 50 °/s is 1 °/s for as long as the turn lasts — which the velocity
+//! updates (zero velocity, GPS) see and the states then learn, where a noise model can only
+//! cover it with a worst case (the plumb line and the compass leave them alone: `nav::filter`).
 
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
