@@ -657,6 +657,20 @@ mod tests {
     }
 
     #[test]
+    fn the_gyro_bias_sigma_at_rest_tells_the_truth() {
+        // Four units, twelve axes: a Gaussian error is within 2σ on 10–12 of them in 95 % of
+        // such sets. With one 32 s Gauss–Markov term for the whole 1–1000 s flicker the
+        // report found 46 of 60 (over-confident); with the band's fast and slow halves 59.
+        let board = seed_board();
+        let runs: Vec<_> = (1..=4)
+            .map(|seed| run(&board, "still", seed).unwrap())
+            .collect();
+        let (within, axes, lo, _) = within_two_sigma(runs.iter().map(|r| &r.gyro_bias_sigmas));
+        assert_eq!((axes, lo), (12, 10));
+        assert!(within >= lo, "{within} of {axes} within 2σ");
+    }
+
+    #[test]
     fn pitch_through_the_vertical_keeps_the_filter_finite_and_near_the_truth() {
         // ±100° of pitch, through the vertical and over, twice.
         let r = run(&seed_board(), "loop", 1).unwrap();
@@ -746,16 +760,18 @@ mod tests {
             "tilt σ {}°",
             worst_tilt_sigma.to_degrees()
         );
-        // Without a compass the demo's swings and turns leave the heading σ near 20° (the 7 %
-        // scale-factor term over them); the hour at rest after them only shrinks it (the
-        // zero-rate updates learn the vertical gyro bias its error was correlated with).
+        // Without a compass the demo's swings and turns leave the heading σ near 15° (the
+        // scale states and the nonlinearity's random walk over them); the hour at rest after
+        // them only shrinks it, to 8.5°: the zero-rate updates learn the vertical gyro bias
+        // its error was correlated with (the slow part's share of that correlation; the fast
+        // part's, 1.8 s, is forgotten at rest as its bias is).
         assert!(
             worst_heading_sigma.to_degrees() < 30.0,
             "heading σ {}°",
             worst_heading_sigma.to_degrees()
         );
         assert!(
-            last_heading_sigma < 0.5 * worst_heading_sigma,
+            last_heading_sigma < 0.7 * worst_heading_sigma,
             "heading σ {}° at the end, {}° at worst",
             last_heading_sigma.to_degrees(),
             worst_heading_sigma.to_degrees()

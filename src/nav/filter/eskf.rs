@@ -1,4 +1,4 @@
-//! The error-state Kalman filter's maths, pure: the 24 error states, their covariance, the
+//! The error-state Kalman filter's maths, pure: the 27 error states, their covariance, the
 //! linearised error dynamics, and the measurement update in Joseph form.
 //!
 //! Follows the indirect (error-state) formulation of the strapdown INS literature — J. Solà,
@@ -12,13 +12,18 @@
 //!
 //! Error dynamics (f̂ the bias-corrected specific force, C = world_from_body):
 //! ```text
-//! δθ' = −C δb_g − C δE ω̂ − C n_g     δv' = −[C f̂]× δθ − C δb_a − C n_a
-//! δp' = δv                       δb_g' = −δb_g/τ_g + n_bg      δb_a' = −δb_a/τ_a + n_ba
-//! δE' = 0
+//! δθ' = −C (δb_g + δb_gf) − C δE ω̂ − C n_g     δv' = −[C f̂]× δθ − C δb_a − C n_a
+//! δp' = δv        δb_g' = −δb_g/τ_g + n_bg     δb_gf' = −δb_gf/τ_gf + n_bgf
+//! δb_a' = −δb_a/τ_a + n_ba                     δE' = 0
 //! ```
 //! The biases are first-order Gauss–Markov processes: a bias instability σ over a correlation
 //! time τ is a driving noise of 2σ²/τ (Groves §14.2.6), which keeps the bias estimate able to
-//! follow a wandering bias instead of freezing as a random constant would.
+//! follow a wandering bias instead of freezing as a random constant would. The gyros' bias is
+//! two of them, a slow part b_g and a fast part b_gf (the short and the long half of a
+//! flicker band, `FilterSettings::from_board`): one term cannot be both — with the 32 s centre
+//! of the seed board's 1–1000 s band it let the bias move by only 0.025 °/s in a second where
+//! the flicker moves it by 0.06 °/s, and the filter's bias σ was too small at rest (46 of 60
+//! axes within 2σ, against 54–60 for a true σ).
 //!
 //! E is the gyros' scale and cross-axis error, a 3 × 3 matrix: the gyros read (I + E)·ω + b,
 //! so the rate is (I − E)·(reading − b) to first order (the second order, E², is 0.04 % for a
@@ -33,7 +38,7 @@
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// Number of error states.
-pub const N: usize = 24;
+pub const N: usize = 27;
 /// Attitude error (world frame: tilt about east, tilt about north, heading about up), rad.
 pub const ATT: usize = 0;
 /// Velocity error (world ENU), m/s.
@@ -47,6 +52,9 @@ pub const BA: usize = 12;
 /// Gyro scale and cross-axis error E (body frame, dimensionless), row by row: `SG + 3·i + j`
 /// is how much of the rate about axis j the gyro on axis i reads.
 pub const SG: usize = 15;
+/// The gyro bias's fast part (body frame), rad/s: the short end of the flicker that the slow
+/// part [`BG`] cannot follow; the rate sees their sum.
+pub const BGF: usize = 24;
 
 pub type Cov = SMatrix<f64, N, N>;
 pub type ErrorVector = SVector<f64, N>;
@@ -63,11 +71,15 @@ pub struct ProcessNoise {
     pub gyro_rad_s_rt_hz: f64,
     /// Accelerometer white noise (velocity random walk), m/s²/√Hz.
     pub accel_m_s2_rt_hz: f64,
-    /// Gyro bias instability (1 σ of the Gauss–Markov bias) per body axis, rad/s — each gyro's
-    /// own part (the seed's board has an ENV05 on z with half the ENC03's figure) — and its
-    /// correlation time, s.
+    /// Gyro bias instability, its slow part (1 σ of the Gauss–Markov bias `BG`) per body axis,
+    /// rad/s — each gyro's own part (the seed's board has an ENV05 on z with half the ENC03's
+    /// figure) — and its correlation time, s.
     pub gyro_bias_rad_s: Vector3<f64>,
     pub gyro_bias_tau_s: f64,
+    /// The fast part of the gyros' bias wander (1 σ per body axis, rad/s) and its correlation
+    /// time, s: zero where the source does not say (a log of an unknown IMU).
+    pub gyro_bias_fast_rad_s: Vector3<f64>,
+    pub gyro_bias_fast_tau_s: f64,
     /// Accelerometer bias instability, m/s², and its correlation time, s.
     pub accel_bias_m_s2: f64,
     pub accel_bias_tau_s: f64,
@@ -113,28 +125,37 @@ pub fn turn_by_axis(c: &Matrix3<f64>, turn_body_rad: &Vector3<f64>) -> [Matrix3<
 
 /// The transition matrix Φ ≈ I + F·dt of one interval (first order: the interval is at most a
 /// few tens of milliseconds, where the second-order term is below 10⁻³ of the first for the
-/// rates and accelerations a hand or a car makes).
+/// rates and accelerations a hand or a car makes), dense: the reference the block-sparse
+/// [`propagate`] is checked against.
 pub fn transition(iv: &Interval, noise: &ProcessNoise) -> Cov {
-    let c = iv.world_from_body.to_rotation_matrix().into_inner();
-    let dt = iv.dt_s;
     let mut phi = Cov::identity();
-    phi.fixed_view_mut::<3, 3>(ATT, BG).copy_from(&(-c * dt));
-    phi.fixed_view_mut::<3, 3>(VEL, ATT)
-        .copy_from(&(-skew(&iv.specific_force_world_m_s2) * dt));
-    phi.fixed_view_mut::<3, 3>(VEL, BA).copy_from(&(-c * dt));
-    phi.fixed_view_mut::<3, 3>(POS, VEL)
-        .copy_from(&(Matrix3::identity() * dt));
-    // δθ' = −C δE ω̂: the attitude error of row i of δE is −Σ C eᵢ (ω dt)ᵀ over the interval.
-    for (i, turn) in iv.turn_by_axis_world_rad.iter().enumerate() {
-        phi.fixed_view_mut::<3, 3>(ATT, SG + 3 * i)
-            .copy_from(&(-turn));
-    }
-    for (start, tau) in [(BG, noise.gyro_bias_tau_s), (BA, noise.accel_bias_tau_s)] {
-        let decay = (-dt / tau).exp();
-        phi.fixed_view_mut::<3, 3>(start, start)
-            .copy_from(&(Matrix3::identity() * decay));
+    for ((r, c), block) in TRANSITION_BLOCKS.iter().zip(transition_blocks(iv, noise)) {
+        let mut target = phi.fixed_view_mut::<3, 3>(*r, *c);
+        target += block;
     }
     phi
+}
+
+/// Φ − I of one interval as its non-zero 3×3 blocks, in the order of [`TRANSITION_BLOCKS`].
+pub fn transition_blocks(iv: &Interval, noise: &ProcessNoise) -> [Matrix3<f64>; 11] {
+    let c = iv.world_from_body.to_rotation_matrix().into_inner();
+    let dt = iv.dt_s;
+    let decay = |tau: f64| Matrix3::identity() * ((-dt / tau).exp() - 1.0);
+    // δθ' = −C δE ω̂: the attitude error of row i of δE is −Σ C eᵢ (ω dt)ᵀ over the interval.
+    let [e0, e1, e2] = iv.turn_by_axis_world_rad;
+    [
+        -c * dt,
+        -c * dt,
+        -e0,
+        -e1,
+        -e2,
+        -skew(&iv.specific_force_world_m_s2) * dt,
+        -c * dt,
+        Matrix3::identity() * dt,
+        decay(noise.gyro_bias_tau_s),
+        decay(noise.accel_bias_tau_s),
+        decay(noise.gyro_bias_fast_tau_s),
+    ]
 }
 
 /// The discrete process noise of one interval: diagonal in the body-frame noises, which are
@@ -148,15 +169,18 @@ pub fn process_noise(iv: &Interval, noise: &ProcessNoise) -> SVector<f64, N> {
         q[VEL + k] = noise.accel_m_s2_rt_hz.powi(2) * dt;
         q[BG + k] = gm(noise.gyro_bias_rad_s[k], noise.gyro_bias_tau_s);
         q[BA + k] = gm(noise.accel_bias_m_s2, noise.accel_bias_tau_s);
+        q[BGF + k] = gm(noise.gyro_bias_fast_rad_s[k], noise.gyro_bias_fast_tau_s);
     }
     q
 }
 
-/// The 3×3 blocks (row, column) where Φ − I is non-zero (see [`transition`]): the attitude's
-/// from the gyro bias and the scale states, the velocity's from the attitude and the
-/// accelerometer bias, the position's from the velocity, and the biases' decay.
-const TRANSITION_BLOCKS: [(usize, usize); 9] = [
+/// The 3×3 blocks (row, column) where Φ − I is non-zero (see [`transition_blocks`]): the
+/// attitude's from the gyro bias's two parts and the scale states, the velocity's from the
+/// attitude and the accelerometer bias, the position's from the velocity, and the biases'
+/// decay.
+const TRANSITION_BLOCKS: [(usize, usize); 11] = [
     (ATT, BG),
+    (ATT, BGF),
     (ATT, SG),
     (ATT, SG + 3),
     (ATT, SG + 6),
@@ -165,20 +189,30 @@ const TRANSITION_BLOCKS: [(usize, usize); 9] = [
     (POS, VEL),
     (BG, BG),
     (BA, BA),
+    (BGF, BGF),
 ];
 
 /// P ← Φ P Φᵀ + Q, as P + D P + (D P)ᵀ + D P Dᵀ with D = Φ − I, which is zero but for the
-/// nine 3×3 blocks of [`TRANSITION_BLOCKS`]: each product takes only those (a tenth of the
-/// dense 24 × 24 products; checked against them in a test).
+/// eleven 3×3 blocks of [`TRANSITION_BLOCKS`]: each product takes only those (a tenth of the
+/// dense N × N products; checked against them in a test), and D is never built whole.
 pub fn propagate(p: &mut Cov, iv: &Interval, noise: &ProcessNoise) {
-    let mut d = transition(iv, noise);
-    for k in 0..N {
-        d[(k, k)] -= 1.0;
+    let blocks = transition_blocks(iv, noise);
+    // P Dᵀ: column block r sums P's column blocks c times D's block (r, c) transposed.
+    let mut pdt = Cov::zeros();
+    for (&(r, c), b) in TRANSITION_BLOCKS.iter().zip(&blocks) {
+        let product = p.fixed_view::<N, 3>(0, c) * b.transpose();
+        let mut target = pdt.fixed_view_mut::<N, 3>(0, r);
+        target += product;
     }
-    // P Dᵀ = (D P)ᵀ, as P is symmetric; then D P Dᵀ = (D P) Dᵀ.
-    let pdt = times_transition_blocks_transposed(p, &d);
-    let dpdt = times_transition_blocks_transposed(&pdt.transpose(), &d);
-    // P + D P + P Dᵀ + D P Dᵀ: the lower triangle, mirrored (the sum is symmetric).
+    // D P Dᵀ = D (P Dᵀ): row block r sums D's block (r, c) times the row blocks c.
+    let mut dpdt = Cov::zeros();
+    for (&(r, c), b) in TRANSITION_BLOCKS.iter().zip(&blocks) {
+        let product = b * pdt.fixed_view::<3, N>(c, 0);
+        let mut target = dpdt.fixed_view_mut::<3, N>(r, 0);
+        target += product;
+    }
+    // P + D P + P Dᵀ + D P Dᵀ (D P = (P Dᵀ)ᵀ, P being symmetric): the lower triangle,
+    // mirrored (the sum is symmetric).
     for j in 0..N {
         for i in j..N {
             let v = p[(i, j)] + pdt[(j, i)] + pdt[(i, j)] + dpdt[(i, j)];
@@ -189,18 +223,6 @@ pub fn propagate(p: &mut Cov, iv: &Interval, noise: &ProcessNoise) {
     for (k, q) in process_noise(iv, noise).iter().enumerate() {
         p[(k, k)] += q;
     }
-}
-
-/// M · Dᵀ for a D that is non-zero only in [`TRANSITION_BLOCKS`]: column block r of the
-/// product sums M's column blocks c times D's block (r, c) transposed.
-fn times_transition_blocks_transposed(m: &Cov, d: &Cov) -> Cov {
-    let mut out = Cov::zeros();
-    for (r, c) in TRANSITION_BLOCKS {
-        let product = m.fixed_view::<N, 3>(0, c) * d.fixed_view::<3, 3>(r, c).transpose();
-        let mut target = out.fixed_view_mut::<N, 3>(0, r);
-        target += product;
-    }
-    out
 }
 
 pub fn symmetrise(p: &mut Cov) {
@@ -297,6 +319,8 @@ mod tests {
             accel_m_s2_rt_hz: 1e-2,
             gyro_bias_rad_s: Vector3::new(1e-3, 2e-3, 5e-4),
             gyro_bias_tau_s: 100.0,
+            gyro_bias_fast_rad_s: Vector3::new(3e-3, 1e-3, 2e-3),
+            gyro_bias_fast_tau_s: 2.0,
             accel_bias_m_s2: 1e-2,
             accel_bias_tau_s: 100.0,
         }
@@ -399,10 +423,11 @@ mod tests {
                     v: Vector3<f64>,
                     p: Vector3<f64>,
                     bg: Vector3<f64>,
+                    bgf: Vector3<f64>,
                     ba: Vector3<f64>,
                     e: Matrix3<f64>| {
             let q1 = q * UnitQuaternion::from_scaled_axis(
-                (Matrix3::identity() - e) * (w_body - bg) * dt,
+                (Matrix3::identity() - e) * (w_body - bg - bgf) * dt,
             );
             let a = q * (f_body - ba) + g;
             (q1, v + a * dt, p + v * dt)
@@ -417,6 +442,7 @@ mod tests {
             let dv = Vector3::new(dx[VEL], dx[VEL + 1], dx[VEL + 2]);
             let dp = Vector3::new(dx[POS], dx[POS + 1], dx[POS + 2]);
             let dbg = Vector3::new(dx[BG], dx[BG + 1], dx[BG + 2]);
+            let dbgf = Vector3::new(dx[BGF], dx[BGF + 1], dx[BGF + 2]);
             let dba = Vector3::new(dx[BA], dx[BA + 1], dx[BA + 2]);
             let de = Matrix3::from_row_slice(&dx.as_slice()[SG..SG + 9]);
             let (qe, ve, pe) = step(
@@ -425,11 +451,12 @@ mod tests {
                 Vector3::zeros(),
                 Vector3::zeros(),
                 Vector3::zeros(),
+                Vector3::zeros(),
                 Matrix3::zeros(),
             );
             // The truth: the estimate perturbed by δx; its biases are the estimate's plus δb.
             let qt0 = UnitQuaternion::from_scaled_axis(att) * q;
-            let (qt, vt, pt) = step(qt0, dv, dp, dbg, dba, de);
+            let (qt, vt, pt) = step(qt0, dv, dp, dbg, dbgf, dba, de);
             let att_err = (qt * qe.inverse()).scaled_axis();
             let mut err = ErrorVector::zeros();
             err.fixed_rows_mut::<3>(ATT).copy_from(&att_err);
@@ -440,6 +467,8 @@ mod tests {
             let decay_a = (-dt / noise().accel_bias_tau_s).exp();
             err.fixed_rows_mut::<3>(BG).copy_from(&(dbg * decay_g));
             err.fixed_rows_mut::<3>(BA).copy_from(&(dba * decay_a));
+            let decay_gf = (-dt / noise().gyro_bias_fast_tau_s).exp();
+            err.fixed_rows_mut::<3>(BGF).copy_from(&(dbgf * decay_gf));
             // The scale and cross-axis errors are constants.
             err.fixed_rows_mut::<9>(SG)
                 .copy_from(&dx.fixed_rows::<9>(SG));

@@ -1,5 +1,5 @@
 //! The error-state Kalman filter as a navigation mode: the quaternion strapdown of
-//! `nav::strapdown` carries the nominal state at every sample; the 24-state error filter of
+//! `nav::strapdown` carries the nominal state at every sample; the 27-state error filter of
 //! [`eskf`] keeps its covariance and corrects it from the aid sources — gravity as the plumb
 //! line, the magnetometer as a compass, and zero velocity and zero rate at rest — each update
 //! injected into the nominal state and the error reset (Solà 2017, §6–7). What the thesis
@@ -31,7 +31,7 @@ use crate::nav::strapdown::{self, Translation};
 use crate::sample::GpsFix;
 use crate::sample::SiSample;
 use aid::{AID_KINDS, AidKind, AidRecord, AidStatus, CHI2_GATE_999};
-use eskf::{ATT, BA, BG, Cov, ErrorVector, Interval, N, POS, ProcessNoise, SG, VEL, skew};
+use eskf::{ATT, BA, BG, BGF, Cov, ErrorVector, Interval, N, POS, ProcessNoise, SG, VEL, skew};
 use mag::{MagCheck, MagReference};
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 use rest::{RestDetector, RestSettings};
@@ -213,6 +213,8 @@ pub struct Filter {
     world_from_body: UnitQuaternion<f64>,
     translation: Translation,
     gyro_bias: Vector3<f64>,
+    /// The bias's fast part (`eskf::BGF`); the rate is corrected by the sum.
+    gyro_bias_fast: Vector3<f64>,
     /// The gyros' scale and cross-axis error E (see `eskf`): the rate is (I − E)(reading − b).
     gyro_error: Matrix3<f64>,
     accel_bias: Vector3<f64>,
@@ -344,6 +346,7 @@ impl Filter {
             world_from_body: UnitQuaternion::identity(),
             translation: Translation::default(),
             gyro_bias: Vector3::zeros(),
+            gyro_bias_fast: Vector3::zeros(),
             gyro_error: Matrix3::zeros(),
             accel_bias: Vector3::zeros(),
             p: Cov::identity(),
@@ -486,6 +489,7 @@ impl Filter {
         self.world_from_body = world_from_body;
         self.translation = Translation::default();
         self.gyro_bias = Vector3::zeros();
+        self.gyro_bias_fast = Vector3::zeros();
         self.gyro_error = Matrix3::zeros();
         self.accel_bias = Vector3::zeros();
         self.previous = None;
@@ -514,6 +518,7 @@ impl Filter {
         set(VEL, [1e-3; 3]);
         set(POS, [1e-3; 3]);
         set(BG, s.initial_gyro_bias_rad_s.into());
+        set(BGF, self.noise.gyro_bias_fast_rad_s.into());
         set(BA, [s.initial_accel_bias_m_s2; 3]);
         for i in 0..3 {
             for j in 0..3 {
@@ -562,7 +567,7 @@ impl Filter {
             angles: crate::attitude::EulerAngles::from_quaternion(&self.world_from_body),
             velocity_world_m_s: self.translation.velocity_world_m_s,
             position_world_m: self.translation.position_world_m,
-            gyro_bias_body_rad_s: self.gyro_bias,
+            gyro_bias_body_rad_s: self.gyro_bias + self.gyro_bias_fast,
             accel_bias_body_m_s2: self.accel_bias,
             gyro_scale_error_body: self.gyro_error,
             sigma: self.initialized.then(|| Sigma {
@@ -570,7 +575,12 @@ impl Filter {
                 velocity_world_m_s: v3(VEL),
                 position_world_m: v3(POS),
                 position_east_north_m2: self.p[(POS, POS + 1)],
-                gyro_bias_body_rad_s: v3(BG),
+                gyro_bias_body_rad_s: Vector3::from_fn(|k, _| {
+                    let (s, f) = (BG + k, BGF + k);
+                    (self.p[(s, s)] + self.p[(f, f)] + 2.0 * self.p[(s, f)])
+                        .max(0.0)
+                        .sqrt()
+                }),
                 accel_bias_body_m_s2: v3(BA),
                 gyro_scale_error_body: Matrix3::from_fn(|i, j| d[SG + 3 * i + j]),
             }),
@@ -617,7 +627,8 @@ impl Filter {
             return;
         }
 
-        let rate = (Matrix3::identity() - self.gyro_error) * (imu.gyro_body_rad_s - self.gyro_bias);
+        let rate = (Matrix3::identity() - self.gyro_error)
+            * (imu.gyro_body_rad_s - self.gyro_bias - self.gyro_bias_fast);
         let force = imu.accel_body_m_s2 - self.accel_bias;
         let Some((rate0, accel0, t0)) = self.previous else {
             let accel = strapdown::accel_world_m_s2(&self.world_from_body, &force);
@@ -768,6 +779,8 @@ impl Filter {
             dt_s: e.dt_s,
         };
         eskf::propagate(&mut self.p, &iv, &self.noise);
+        // The fast part is a Gauss–Markov process about zero: its expectation decays with it.
+        self.gyro_bias_fast *= (-e.dt_s / self.noise.gyro_bias_fast_tau_s).exp();
         // The scale error the states E do not model (the nonlinearity): a random walk in the
         // angle turned (see the settings). The scale error multiplies the true turn; the measured one also holds the gyros' white
         // noise, whose 3-D turn over the epoch has a per-axis σ of d·√T. Its part up to three
@@ -938,6 +951,7 @@ impl Filter {
         self.translation.velocity_world_m_s += v(VEL);
         self.translation.position_world_m += v(POS);
         self.gyro_bias += v(BG);
+        self.gyro_bias_fast += v(BGF);
         let d_gyro_error = Matrix3::from_row_slice(&dx.as_slice()[SG..SG + 9]);
         self.gyro_error += d_gyro_error;
         self.accel_bias += v(BA);
@@ -957,7 +971,7 @@ impl Filter {
         // The previous sample's corrected rate carries the old gyro bias; the next interval's
         // two-sample step starts from the corrected one.
         if let Some((rate, accel, t)) = self.previous {
-            self.previous = Some((rate - v(BG) - d_gyro_error * rate, accel, t));
+            self.previous = Some((rate - v(BG) - v(BGF) - d_gyro_error * rate, accel, t));
         }
     }
 
@@ -1092,8 +1106,10 @@ impl Filter {
             // And the gyro bias the rate is corrected by: ω = ω̃ − b, so δ(ω × l) = [l]× δb
             // (the scale states' share, [l]× δE ω, is 2 % of an already small term: left out).
             let bias = c * skew(&self.settings.gps.lever_arm_body_m);
-            h.fixed_view_mut::<2, 3>(0, BG)
-                .copy_from(&bias.fixed_view::<2, 3>(0, 0));
+            for b in [BG, BGF] {
+                h.fixed_view_mut::<2, 3>(0, b)
+                    .copy_from(&bias.fixed_view::<2, 3>(0, 0));
+            }
             let r = nalgebra::Matrix2::identity() * var_v;
             self.try_update(&mut vel, &h, &r, &y);
             if self.persistently_rejected(1, &vel) {
@@ -1383,7 +1399,7 @@ impl Filter {
         // look observable (Huang, Mourikis & Roumeliotis 2010, the observability-constrained
         // EKF). Measured on the resting seed board (`accuracy`, 20 seeds): heading drift over
         // a minute 0.194° median with the heading in the update, 0.013° without.
-        const AT_STANCE: [usize; 2] = [ATT + 2, BG + 2];
+        const AT_STANCE: [usize; 3] = [ATT + 2, BG + 2, BGF + 2];
         const AT_REST: [usize; 1] = [ATT + 2];
         let considered: &[usize] = if stance { &AT_STANCE } else { &AT_REST };
         self.try_update_considering(&mut rec, &h, &r, &y, considered);
@@ -1394,13 +1410,15 @@ impl Filter {
         let mut rec = AidRecord::idle(AidKind::ZeroRate, t_s);
         rec.observation = (*gyro_mean).into();
         let mut h = SMatrix::<f64, 3, N>::zeros();
-        h.fixed_view_mut::<3, 3>(0, BG)
-            .copy_from(&Matrix3::identity());
+        for b in [BG, BGF] {
+            h.fixed_view_mut::<3, 3>(0, b)
+                .copy_from(&Matrix3::identity());
+        }
         // The mean of white noise of density d over T has variance d²/T.
         let sigma2 = self.noise.gyro_rad_s_rt_hz.powi(2) / dt_s.max(1e-6)
             + self.settings.zero_rate_floor_rad_s.powi(2);
         let r = Matrix3::identity() * sigma2;
-        let y = gyro_mean - self.gyro_bias;
+        let y = gyro_mean - self.gyro_bias - self.gyro_bias_fast;
         self.try_update(&mut rec, &h, &r, &y);
         rec
     }
@@ -1982,17 +2000,56 @@ mod tests {
     }
 
     #[test]
+    fn the_gyro_biass_fast_part_is_forgotten_in_motion_and_its_slow_part_kept() {
+        let board = crate::board::BoardDescription::seed();
+        let settings = FilterSettings::from_board(&board);
+        let tau_s = settings.noise.bias_figures().gyro_bias_fast_tau_s;
+        let truth = UnitQuaternion::identity();
+        let (mut f, mut t) = aligned(&truth, settings);
+        // What an earlier stretch left in the two parts; the board then turns (no rest, no
+        // zero-rate update) for three of the fast part's correlation times.
+        let (slow, fast) = (Vector3::new(0.01, 0.0, 0.0), Vector3::new(0.0, 0.01, 0.0));
+        f.gyro_bias = slow;
+        f.gyro_bias_fast = fast;
+        let rate = Vector3::new(0.0, 0.0, 0.3);
+        let mut q = truth;
+        let mut ev = Vec::new();
+        let dt = 0.01;
+        let steps = (3.0 * tau_s / dt).round() as usize;
+        for _ in 0..steps {
+            q *= UnitQuaternion::from_scaled_axis(rate * dt);
+            t += dt;
+            f.process(&sample(t, &q, rate + slow + fast), &mut ev);
+        }
+        assert!(!f.diagnostics().at_rest);
+        // The expectation of a Gauss–Markov process decays with it: e⁻³ of the fast part is
+        // left (the plumb line moves both a little).
+        assert!(
+            f.gyro_bias_fast.norm() < 0.1 * fast.norm(),
+            "{:?}",
+            f.gyro_bias_fast
+        );
+        assert!(
+            (f.gyro_bias - slow).norm() < 0.1 * slow.norm(),
+            "{:?}",
+            f.gyro_bias
+        );
+    }
+
+    #[test]
     fn the_covariance_stays_symmetric_and_positive_definite_while_tumbling() {
-        // An IMU without a board description: the scale and cross-axis states are off (σ 0),
-        // so P is definite on the other 15 and exactly zero on those nine.
+        // An IMU without a board description: the scale and cross-axis states and the gyro
+        // bias's fast part are off (σ 0), so P is definite on the first 15 and exactly zero
+        // on those twelve.
         let (f, q) = tumbled(FilterSettings::for_unknown_imu());
         let p = f.covariance();
         assert!(p.iter().all(|v| v.is_finite()));
         assert_eq!(*p, p.transpose());
         let active = p.fixed_view::<SG, SG>(0, 0).into_owned();
         assert!(active.cholesky().is_some(), "P lost positive definiteness");
-        assert!(p.columns(SG, 9).iter().all(|&v| v == 0.0));
+        assert!(p.columns(SG, N - SG).iter().all(|&v| v == 0.0));
         assert_eq!(f.gyro_error, Matrix3::zeros());
+        assert_eq!(f.gyro_bias_fast, Vector3::zeros());
         let sol = f.solution();
         assert!(
             sol.tilt_error_rad(&q).to_degrees() < 1.0,
@@ -2000,7 +2057,7 @@ mod tests {
             sol.tilt_error_rad(&q).to_degrees()
         );
         // A board described by its file (the consumer IMU of the foot walk: ±2000 °/s) has
-        // them on: all 24 stay a covariance.
+        // them on: all 27 stay a covariance.
         let (board, _) = crate::board::BoardDescription::builtin("icm42688").expect("built in");
         let (f, q) = tumbled(FilterSettings::from_board(&board));
         let p = f.covariance();

@@ -200,8 +200,52 @@ fn cross_axis_rms(p: &crate::board::PartErrors, board_rad: f64) -> f64 {
     ((p.misalignment_rad.powi(2) + board_rad.powi(2)) / 3.0).sqrt()
 }
 
-/// Geometric centre (in log time) of a flicker band: the correlation time of the one
-/// Gauss–Markov process that stands for the board's several (see `assets/board.toml`).
+/// A flicker bias wander (the simulator's and the Allan fit's `flicker_terms`: one
+/// Gauss–Markov term per decade of the band, equal variances) as two terms, the filter's slow
+/// and fast gyro bias: the terms below the band's centre and those above, each half with its
+/// terms' summed variance and the correlation time that keeps their summed initial slope
+/// (2σ²/τ = Σ 2σᵢ²/τᵢ). So the bias's change over a span stays the terms' at short and at
+/// long spans: for the seed's 1–1000 s band, two halves of σ/√2 at 1.8 s and 182 s change it
+/// over 1 s, 10 s and 100 s by 0.65σ, 1.02σ, 1.19σ (the four terms: 0.61σ, 0.93σ, 1.17σ),
+/// where the one 32 s term of before gave 0.25σ, 0.74σ, 1.38σ. The τ of each half was checked
+/// against halving and doubling it (`accuracy`, 20 seeds): biases within 2σ 60 and 56 of 60
+/// (59 kept), circle70 1.00° and 0.98° (0.98°), the drive's 30 s outage 42.4 and 39.4 m
+/// (40.9 m) — no reason to move off the reasoned value.
+#[derive(Debug, Clone, Copy)]
+struct FlickerSplit {
+    /// (σ, τ) of the slow half, rad/s and s.
+    slow: (f64, f64),
+    /// (σ, τ) of the fast half; σ 0 for a band of one term.
+    fast: (f64, f64),
+}
+
+fn flicker_split(sigma: f64, band: (f64, f64)) -> FlickerSplit {
+    let centre = band_centre_s(band);
+    let mut acc = [(0.0, 0.0); 2];
+    for (s, tau) in crate::source::sim::errors::flicker_terms(sigma, band) {
+        if s > 0.0 {
+            let half = &mut acc[usize::from(tau < centre)];
+            half.0 += s * s;
+            half.1 += s * s / tau;
+        }
+    }
+    let term = |(var, slope): (f64, f64), default_tau: f64| {
+        if var > 0.0 {
+            (var.sqrt(), var / slope)
+        } else {
+            (0.0, default_tau)
+        }
+    };
+    FlickerSplit {
+        slow: term(acc[0], band.1.max(1.0)),
+        fast: term(acc[1], band.0.max(1e-3)),
+    }
+}
+
+/// Geometric centre (in log time) of a flicker band: where the gyros' band splits into its fast
+/// and slow half, and the correlation time of the one Gauss–Markov process that stands for the
+/// accelerometers' several (see `assets/board.toml`; a two-term accelerometer bias was tried
+/// and not kept, README "consistency").
 fn band_centre_s((lo, hi): (f64, f64)) -> f64 {
     (lo * hi).sqrt()
 }
@@ -231,12 +275,14 @@ impl FilterSettings {
         // white noise drives the world-frame attitude error, where only an isotropic figure
         // stays diagonal: the worst part's).
         let gyro_parts = [Channel::Wx, Channel::Wy, Channel::Wz].map(|c| board.part_errors(c));
-        let [wx, wy, wz] = gyro_parts.map(|p| p.bias_instability_si);
+        let split = gyro_parts.map(|p| flicker_split(p.bias_instability_si, p.bias_correlation_s));
         let noise = ProcessNoise {
             gyro_rad_s_rt_hz: worst(g, &|p| p.noise_density_si_per_sqrt_hz),
             accel_m_s2_rt_hz: worst(a, &|p| p.noise_density_si_per_sqrt_hz),
-            gyro_bias_rad_s: nalgebra::Vector3::new(wx, wy, wz),
-            gyro_bias_tau_s: band(g),
+            gyro_bias_rad_s: split.map(|s| s.slow.0).into(),
+            gyro_bias_tau_s: split[0].slow.1,
+            gyro_bias_fast_rad_s: split.map(|s| s.fast.0).into(),
+            gyro_bias_fast_tau_s: split[0].fast.1,
             accel_bias_m_s2: worst(a, &|p| p.bias_instability_si),
             accel_bias_tau_s: band(a),
         };
@@ -249,7 +295,8 @@ impl FilterSettings {
             gps,
             // The seed defines the long axis as north at initialisation (SEED.md §6.1).
             declared_heading_sigma_rad: Some(2f64.to_radians()),
-            // After the seed's Null the biases left are the wander since (≈ its σ).
+            // After the seed's Null the biases left are the wander since (≈ its σ); the gyros'
+            // fast part starts at its own σ (`Filter::initialize`).
             initial_gyro_bias_rad_s: noise.gyro_bias_rad_s,
             initial_accel_bias_m_s2: noise.accel_bias_m_s2,
             // The sensitivity error after the seed's calibration and the axes' tilts are the
@@ -289,6 +336,8 @@ impl FilterSettings {
             accel_m_s2_rt_hz: 0.0,
             gyro_bias_rad_s: nalgebra::Vector3::repeat(0.005f64.to_radians()),
             gyro_bias_tau_s: 100.0,
+            gyro_bias_fast_rad_s: nalgebra::Vector3::zeros(),
+            gyro_bias_fast_tau_s: 1.0,
             accel_bias_m_s2: 0.2e-3 * g,
             accel_bias_tau_s: 100.0,
         };
@@ -333,5 +382,41 @@ impl FilterSettings {
             gyro_full_scale_rad_s: None,
             accel_full_scale_m_s2: None,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_flicker_band_splits_into_a_fast_and_a_slow_half_that_keep_its_variance_and_slope() {
+        // The seed's band, 1–1000 s: four terms of σ/2 at 1, 10, 100 and 1000 s.
+        let s = flicker_split(0.2, (1.0, 1000.0));
+        let half = 0.2 / 2f64.sqrt();
+        assert!((s.fast.0 - half).abs() < 1e-12 && (s.slow.0 - half).abs() < 1e-12);
+        // τ = σ²_half / Σ σᵢ²/τᵢ: 0.5 / (0.25 · 1.1) s and 0.5 / (0.25 · 0.011) s.
+        assert!((s.fast.1 - 1.0 / 0.55).abs() < 1e-9, "{}", s.fast.1);
+        assert!((s.slow.1 - 1.0 / 0.0055).abs() < 1e-6, "{}", s.slow.1);
+        // One correlation time: a single term, the slow one; the fast part is off.
+        let single = flicker_split(0.3, (50.0, 50.0));
+        assert_eq!(single.slow, (0.3, 50.0));
+        assert_eq!(single.fast.0, 0.0);
+        assert!(single.fast.1 > 0.0);
+    }
+
+    #[test]
+    fn the_seed_board_has_a_fast_gyro_bias_part_and_a_log_has_none() {
+        let seed = FilterSettings::from_board(&BoardDescription::seed())
+            .noise
+            .bias_figures();
+        // ENC03 0.1 °/s, ENV05 0.05 °/s: each split in halves.
+        let half = 0.1f64.to_radians() / 2f64.sqrt();
+        assert!((seed.gyro_bias_fast_rad_s.x - half).abs() < 1e-12);
+        assert!((seed.gyro_bias_rad_s.z - half / 2.0).abs() < 1e-12);
+        assert!(seed.gyro_bias_fast_tau_s < 2.0 && seed.gyro_bias_tau_s > 150.0);
+        let log = FilterSettings::for_unknown_imu().noise.bias_figures();
+        assert_eq!(log.gyro_bias_fast_rad_s, nalgebra::Vector3::zeros());
+        assert!(log.gyro_bias_fast_tau_s > 0.0);
     }
 }
