@@ -19,7 +19,7 @@
 //! The biases are first-order Gauss–Markov processes: a bias instability σ over a correlation
 //! time τ is a driving noise of 2σ²/τ (Groves §14.2.6), which keeps the bias estimate able to
 //! follow a wandering bias instead of freezing as a random constant would. The gyros' bias is
-//! two of them, a slow part b_g and a fast part b_gf (the short and the long half of a
+//! two of them, a slow part b_g and a fast part b_gf (the long and the short half of a
 //! flicker band, `FilterSettings::from_board`): one term cannot be both — with the 32 s centre
 //! of the seed board's 1–1000 s band it let the bias move by only 0.025 °/s in a second where
 //! the flicker moves it by 0.06 °/s, and the filter's bias σ was too small at rest (46 of 60
