@@ -40,6 +40,12 @@ pub const CHANNELS: [Channel; CHANNEL_COUNT] = [
 /// The motion channels (all but the temperature, which is last), in record order.
 pub const MOTION_CHANNELS: [Channel; 6] = *CHANNELS.first_chunk::<6>().unwrap();
 
+/// The accelerometers' channels, x, y, z.
+pub const ACCEL_CHANNELS: [Channel; 3] = [Channel::Ax, Channel::Ay, Channel::Az];
+
+/// The gyros' channels, x, y, z.
+pub const GYRO_CHANNELS: [Channel; 3] = [Channel::Wx, Channel::Wy, Channel::Wz];
+
 impl Channel {
     /// Position in a record.
     pub fn index(self) -> usize {

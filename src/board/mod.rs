@@ -14,5 +14,8 @@ pub mod description;
 pub mod filter;
 
 pub use adc::{ADC_MAX_TICKS, Adc};
-pub use channel::{BoardSpec, CHANNEL_COUNT, CHANNELS, Channel, ChannelSpec, MOTION_CHANNELS};
+pub use channel::{
+    ACCEL_CHANNELS, BoardSpec, CHANNEL_COUNT, CHANNELS, Channel, ChannelSpec, GYRO_CHANNELS,
+    MOTION_CHANNELS,
+};
 pub use description::{BoardDescription, PartErrors, PartKind};

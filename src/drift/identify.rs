@@ -36,14 +36,11 @@
 use super::experiment::{DriftSample, Experiment, over_seeds, stats};
 use super::fit::{Parabola, golden_section, quantile};
 use super::{RATES_HZ, TABLE5_M};
-use crate::board::{BoardDescription, Channel, PartKind};
+use crate::board::{ACCEL_CHANNELS, BoardDescription, Channel, PartKind};
 use crate::nav::Mechanisation;
 use anyhow::{Result, anyhow, bail};
 use rand::{Rng, SeedableRng};
 use std::sync::Arc;
-
-/// The accelerometer channels; one part on all three carries the identified figure.
-const ACCEL_CHANNELS: [Channel; 3] = [Channel::Ax, Channel::Ay, Channel::Az];
 
 /// Where the search looks, g: 0.1 mg to 100 mg, wider than any MEMS accelerometer's in-run
 /// stability on either side.

@@ -251,32 +251,25 @@ impl NavSeries {
             axes_.iter().map(|a| format!("{a} (true)")).collect()
         };
         let true_shades = [0x80ff80ff, 0x40c040ff, 0x208020ff];
+        // The simulator's true biases and sensitivity errors, in `TruthBias::push`'s order.
+        let truth_leaves = [paths::GYRO_BIAS, paths::ACCEL_BIAS, paths::GYRO_SCALE];
         if truth {
-            names(
-                rec,
-                &truth_path(paths::GYRO_BIAS),
-                &bias_names(&["x", "y", "z"]),
-                &true_shades,
-            )?;
-            names(
-                rec,
-                &truth_path(paths::ACCEL_BIAS),
-                &bias_names(&["x", "y", "z"]),
-                &true_shades,
-            )?;
-            names(
-                rec,
-                &truth_path(paths::GYRO_SCALE),
-                &bias_names(&["x", "y", "z"]),
-                &true_shades,
-            )?;
+            for leaf in truth_leaves {
+                names(
+                    rec,
+                    &truth_path(leaf),
+                    &bias_names(&["x", "y", "z"]),
+                    &true_shades,
+                )?;
+            }
         }
         let truth_bias = TruthBias {
-            series: SeriesList::new(vec![
-                (truth_path(paths::GYRO_BIAS), 3),
-                (truth_path(paths::ACCEL_BIAS), 3),
-                (truth_path(paths::GYRO_SCALE), 3),
-            ]),
+            series: SeriesList::new(
+                truth_leaves
+                    .into_iter()
+                    .map(|leaf| (truth_path(leaf), 3))
+                    .collect(),
+            ),
             null_sum: (Vector3::zeros(), Vector3::zeros(), 0),
             null_mean: None,
             was_nulling: false,

@@ -304,6 +304,10 @@ const COURSE_FROM_FIXES_MAX_SIGMA_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
 /// The most the heading may turn (by the gyros) between the two fixes of a course, rad.
 const COURSE_FROM_FIXES_STRAIGHT_RAD: f64 = 1.0 * std::f64::consts::PI / 180.0;
 
+/// The gyro bias's two parts (`eskf`): the rate is corrected by their sum, so every
+/// measurement of the bias sees both.
+const GYRO_BIAS_PARTS: [usize; 2] = [BG, BGF];
+
 /// The gyros' scale and cross-axis states (see `eskf`): the plumb line and the compass leave
 /// them alone (a Schmidt consider update, as the zero-velocity update does the heading). Both
 /// measure the attitude with errors that last seconds — a hand's acceleration, a magnet
@@ -567,7 +571,7 @@ impl Filter {
             angles: crate::attitude::EulerAngles::from_quaternion(&self.world_from_body),
             velocity_world_m_s: self.translation.velocity_world_m_s,
             position_world_m: self.translation.position_world_m,
-            gyro_bias_body_rad_s: self.gyro_bias + self.gyro_bias_fast,
+            gyro_bias_body_rad_s: self.gyro_bias_total(),
             accel_bias_body_m_s2: self.accel_bias,
             gyro_scale_error_body: self.gyro_error,
             sigma: self.initialized.then(|| Sigma {
@@ -585,6 +589,11 @@ impl Filter {
                 gyro_scale_error_body: Matrix3::from_fn(|i, j| d[SG + 3 * i + j]),
             }),
         }
+    }
+
+    /// The gyro bias the rate is corrected by: the sum of its slow and fast part.
+    fn gyro_bias_total(&self) -> Vector3<f64> {
+        self.gyro_bias + self.gyro_bias_fast
     }
 
     /// Records skipped because a value was not a number (the first is also an event; the
@@ -628,7 +637,7 @@ impl Filter {
         }
 
         let rate = (Matrix3::identity() - self.gyro_error)
-            * (imu.gyro_body_rad_s - self.gyro_bias - self.gyro_bias_fast);
+            * (imu.gyro_body_rad_s - self.gyro_bias_total());
         let force = imu.accel_body_m_s2 - self.accel_bias;
         let Some((rate0, accel0, t0)) = self.previous else {
             let accel = strapdown::accel_world_m_s2(&self.world_from_body, &force);
@@ -781,18 +790,18 @@ impl Filter {
         eskf::propagate(&mut self.p, &iv, &self.noise);
         // The fast part is a Gauss–Markov process about zero: its expectation decays with it.
         self.gyro_bias_fast *= (-e.dt_s / self.noise.gyro_bias_fast_tau_s).exp();
-        // The scale error the states E do not model (the nonlinearity): a random walk in the
-        // angle turned (see the settings). The scale error multiplies the true turn; the measured one also holds the gyros' white
-        // noise, whose 3-D turn over the epoch has a per-axis σ of d·√T. Its part up to three
-        // times that norm's RMS (3·√3·d·√T, beyond which noise alone goes once in 10⁵ epochs)
-        // is taken off: at rest, and on a car's straights, the noise fed this term 100× the
-        // gyros' own angle random walk (3e-5 rad²/s on the seed's board), a tilt and heading
-        // σ that no error backed. Taken off (`accuracy`, 20 seeds): tilt at rest 0.286° →
-        // 0.123°, the drive's tilt 0.55° → 0.46° and its 30 s outage 55 m → 37 m; the heading
-        // drift at rest 0.013° → 0.067° (likely: its smaller σ no longer dilutes its
-        // correlation with the vertical gyro bias, through which the zero-rate updates move
-        // it; not measured) and the gyro biases within 2σ 54 → 49 of 60 (README,
-        // "consistency").
+        // The scale error the states E do not model (the nonlinearity): a random walk in
+        // the angle turned (see the settings). The scale error multiplies the true turn;
+        // the measured one also holds the gyros' white noise, whose 3-D turn over the epoch
+        // has a per-axis σ of d·√T. Its part up to three times that norm's RMS (3·√3·d·√T,
+        // beyond which noise alone goes once in 10⁵ epochs) is taken off: at rest, and on a
+        // car's straights, the noise fed this term 100× the gyros' own angle random walk
+        // (3e-5 rad²/s on the seed's board), a tilt and heading σ that no error backed.
+        // Taken off (`accuracy`, 20 seeds): tilt at rest 0.286° → 0.123°, the drive's tilt
+        // 0.55° → 0.46° and its 30 s outage 55 m → 37 m; the heading drift at rest 0.013° →
+        // 0.067° (likely: its smaller σ no longer dilutes its correlation with the vertical
+        // gyro bias, through which the zero-rate updates move it; not measured) and the
+        // gyro biases within 2σ 54 → 49 of 60 (README, "consistency").
         let noise_turn_rad = 3.0 * self.noise.gyro_rad_s_rt_hz * (3.0 * e.dt_s).sqrt();
         let turned_rad = (e.turn_rad.norm() - noise_turn_rad).max(0.0);
         let scale_var = self.settings.gyro_scale_sigma.powi(2) * turned_rad;
@@ -1106,7 +1115,7 @@ impl Filter {
             // And the gyro bias the rate is corrected by: ω = ω̃ − b, so δ(ω × l) = [l]× δb
             // (the scale states' share, [l]× δE ω, is 2 % of an already small term: left out).
             let bias = c * skew(&self.settings.gps.lever_arm_body_m);
-            for b in [BG, BGF] {
+            for b in GYRO_BIAS_PARTS {
                 h.fixed_view_mut::<2, 3>(0, b)
                     .copy_from(&bias.fixed_view::<2, 3>(0, 0));
             }
@@ -1410,7 +1419,7 @@ impl Filter {
         let mut rec = AidRecord::idle(AidKind::ZeroRate, t_s);
         rec.observation = (*gyro_mean).into();
         let mut h = SMatrix::<f64, 3, N>::zeros();
-        for b in [BG, BGF] {
+        for b in GYRO_BIAS_PARTS {
             h.fixed_view_mut::<3, 3>(0, b)
                 .copy_from(&Matrix3::identity());
         }
@@ -1418,7 +1427,7 @@ impl Filter {
         let sigma2 = self.noise.gyro_rad_s_rt_hz.powi(2) / dt_s.max(1e-6)
             + self.settings.zero_rate_floor_rad_s.powi(2);
         let r = Matrix3::identity() * sigma2;
-        let y = gyro_mean - self.gyro_bias - self.gyro_bias_fast;
+        let y = gyro_mean - self.gyro_bias_total();
         self.try_update(&mut rec, &h, &r, &y);
         rec
     }

@@ -5,7 +5,7 @@
 
 use super::eskf::ProcessNoise;
 use super::mag::MagSettings;
-use crate::board::{BoardDescription, CHANNELS, Channel, PartKind};
+use crate::board::{BoardDescription, CHANNELS, GYRO_CHANNELS, PartKind};
 use crate::consts::STANDARD_GRAVITY_M_S2;
 
 /// Where the white-noise figures come from.
@@ -274,7 +274,7 @@ impl FilterSettings {
         // The bias states are per body axis, so each gyro keeps its own part's figure (the
         // white noise drives the world-frame attitude error, where only an isotropic figure
         // stays diagonal: the worst part's).
-        let gyro_parts = [Channel::Wx, Channel::Wy, Channel::Wz].map(|c| board.part_errors(c));
+        let gyro_parts = GYRO_CHANNELS.map(|c| board.part_errors(c));
         let split = gyro_parts.map(|p| flicker_split(p.bias_instability_si, p.bias_correlation_s));
         let noise = ProcessNoise {
             gyro_rad_s_rt_hz: worst(g, &|p| p.noise_density_si_per_sqrt_hz),

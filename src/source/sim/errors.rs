@@ -27,7 +27,7 @@
 //! the filter's equivalent noise bandwidth, 1.11 · f_c.
 
 use crate::board::description::{PartKind, TempCubic};
-use crate::board::{BoardDescription, CHANNEL_COUNT, CHANNELS, Channel};
+use crate::board::{BoardDescription, CHANNEL_COUNT, CHANNELS, Channel, GYRO_CHANNELS};
 use nalgebra::Vector3;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -284,10 +284,7 @@ impl BoardErrors {
     /// (1 + sᵢ)·aᵢᵀ − eᵢᵀ, aᵢ the sensitive axis and sᵢ the sensitivity error of gyro i.
     pub fn gyro_scale_error(&self) -> nalgebra::Matrix3<f64> {
         let mut e = nalgebra::Matrix3::zeros();
-        for (i, ch) in [Channel::Wx, Channel::Wy, Channel::Wz]
-            .into_iter()
-            .enumerate()
-        {
+        for (i, ch) in GYRO_CHANNELS.into_iter().enumerate() {
             let c = &self.channels[ch.index()];
             let mut row = c.axis_body * (1.0 + c.sensitivity_error);
             row[i] -= 1.0;
@@ -426,6 +423,7 @@ impl BoardErrors {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::board::ACCEL_CHANNELS;
     use crate::consts::STANDARD_GRAVITY_M_S2;
     use rand::SeedableRng;
 
@@ -549,10 +547,7 @@ mod tests {
         );
         let m = e.gyro_scale_error();
         let w = Vector3::new(0.3, -0.2, 0.1);
-        for (i, ch) in [Channel::Wx, Channel::Wy, Channel::Wz]
-            .into_iter()
-            .enumerate()
-        {
+        for (i, ch) in GYRO_CHANNELS.into_iter().enumerate() {
             let c = &e.channels[ch.index()];
             // The simulator's own path: the rate along the sensitive axis (as `SimBoard`
             // projects it), through the sensor's output less its zero offset; its cubic bow
@@ -727,27 +722,15 @@ mod tests {
                 .iter()
                 .all(|t| t.0 == 0.0)
         };
-        assert!(
-            [Channel::Ax, Channel::Ay, Channel::Az]
-                .into_iter()
-                .all(|ch| quiet(&no_accel_bi, ch))
-        );
-        assert!(
-            [Channel::Wx, Channel::Wy, Channel::Wz]
-                .into_iter()
-                .all(|ch| {
-                    no_accel_bi.channels[ch.index()].bias_terms == e.channels[ch.index()].bias_terms
-                })
-        );
+        assert!(ACCEL_CHANNELS.into_iter().all(|ch| quiet(&no_accel_bi, ch)));
+        assert!(GYRO_CHANNELS.into_iter().all(|ch| {
+            no_accel_bi.channels[ch.index()].bias_terms == e.channels[ch.index()].bias_terms
+        }));
         let no_gyro_bi = draw(ErrorSwitches {
             gyro_bias_instability: false,
             ..ErrorSwitches::default()
         });
-        assert!(
-            [Channel::Wx, Channel::Wy, Channel::Wz]
-                .into_iter()
-                .all(|ch| quiet(&no_gyro_bi, ch))
-        );
+        assert!(GYRO_CHANNELS.into_iter().all(|ch| quiet(&no_gyro_bi, ch)));
         assert!(!quiet(&no_gyro_bi, Channel::Az));
         let no_rw = draw(ErrorSwitches {
             random_walk: false,
