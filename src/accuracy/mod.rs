@@ -14,9 +14,11 @@
 //!   Kirubarajan, *Estimation with Applications to Tracking and Navigation*, §5.4.2).
 
 pub mod drive;
+pub mod floor;
 pub mod walk;
 
-use crate::board::BoardDescription;
+use crate::board::{ACCEL_CHANNELS, BoardDescription};
+use crate::consts::STANDARD_GRAVITY_M_S2;
 use crate::nav::filter::FilterSettings;
 use crate::nav::filter::eskf::ATT;
 use crate::nav::{Fed, ModeId, NavSettings, Navigator};
@@ -185,9 +187,7 @@ pub fn run(board: &Arc<BoardDescription>, scenario: &str, seed: u64) -> Result<R
                         let residual = b.accel_m_s2 - null_accel_bias / null_bias.1.max(1) as f64;
                         // Along the true horizontal: the bias resolved in the world frame.
                         let h = (truth.world_from_body * residual).xy().norm();
-                        out.tilt_bias_wander_deg = (h / crate::consts::STANDARD_GRAVITY_M_S2)
-                            .atan()
-                            .to_degrees();
+                        out.tilt_bias_wander_deg = (h / STANDARD_GRAVITY_M_S2).atan().to_degrees();
                     }
                     for k in 0..2 {
                         out.position_m[k] =
@@ -458,26 +458,64 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         drive::OUTAGE_S.0,
         drive::OUTAGE_S.1
     )?;
-    for (name, nhc, targets) in [
-        ("inertial only", false, [10.0, 30.0]),
-        ("with the non-holonomic constraint", true, [10.0, 15.0]),
+    // The floor no estimator goes below on this board (see `floor`): the accelerometers'
+    // bias wander alone, its whole past known. The drive's outage lies on a straight (south),
+    // so with the non-holonomic constraint, which holds the sideways error, what is left is
+    // the error along the track: one axis.
+    let accel = ACCEL_CHANNELS
+        .map(|c| *board.part_errors(c))
+        .into_iter()
+        .max_by(|a, b| a.bias_instability_si.total_cmp(&b.bias_instability_si))
+        .expect("three accelerometers");
+    let floor_sigma = floor::outage_position_sigma_m(&accel, &drive::OUTAGE_READ_S);
+    for (name, nhc, targets, per_sigma) in [
+        (
+            "inertial only",
+            false,
+            [10.0, 30.0],
+            floor::HORIZONTAL_P95_PER_SIGMA,
+        ),
+        (
+            "with the non-holonomic constraint",
+            true,
+            [10.0, 15.0],
+            floor::ALONG_AXIS_P95_PER_SIGMA,
+        ),
     ] {
         let runs = drive::over_seeds(board, seeds, true, nhc)?;
         let at = |k: usize| runs.iter().map(|r| r.outage_error_m[k]).collect::<Vec<_>>();
         let cells: Vec<String> = (0..2)
             .map(|k| {
                 let p95 = drive::percentile(at(k), 95.0);
+                let floor_m = floor_sigma[k] * per_sigma;
+                let judged = if targets[k] < floor_m {
+                    "out of reach: below the floor".to_string()
+                } else {
+                    verdict(p95 <= targets[k]).to_string()
+                };
                 format!(
-                    "after {:.0} s {p95:.1} m [{:.1}] (≤ {} m: {})",
+                    "after {:.0} s {p95:.1} m [{:.1}] (≤ {} m: {judged})",
                     drive::OUTAGE_READ_S[k].round(),
                     max(&at(k)),
                     targets[k],
-                    verdict(p95 <= targets[k])
                 )
             })
             .collect();
         outln!("  {name:<36} {}", cells.join(", "))?;
     }
+    outln!(
+        "  floor of any estimator: the accelerometers' bias wander alone ({:.2} mg over {:.0}–{:.0} s, {:.1e} g/√s of random walk; board file), its past known exactly (perfect GPS and attitude before the outage): after {:.0} s {:.1} m, after {:.0} s {:.1} m; along the track alone (what --nhc leaves) {:.1} m, {:.1} m",
+        accel.bias_instability_si / STANDARD_GRAVITY_M_S2 * 1e3,
+        accel.bias_correlation_s.0,
+        accel.bias_correlation_s.1,
+        accel.rate_random_walk_si_per_sqrt_s / STANDARD_GRAVITY_M_S2,
+        drive::OUTAGE_READ_S[0].round(),
+        floor_sigma[0] * floor::HORIZONTAL_P95_PER_SIGMA,
+        drive::OUTAGE_READ_S[1].round(),
+        floor_sigma[1] * floor::HORIZONTAL_P95_PER_SIGMA,
+        floor_sigma[0] * floor::ALONG_AXIS_P95_PER_SIGMA,
+        floor_sigma[1] * floor::ALONG_AXIS_P95_PER_SIGMA,
+    )?;
     let (lo, hi) = nees_bounds(n, 3);
     outln!(
         "\nposition and velocity NEES in the drive, mean over the seeds (95 % bounds: {lo:.2}–{hi:.2})"
