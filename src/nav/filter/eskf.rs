@@ -235,6 +235,46 @@ pub fn symmetrise(p: &mut Cov) {
     }
 }
 
+/// H P for a measurement matrix with few non-zero columns — every aid source's H touches a
+/// handful of the N states (zero velocity 3, the plumb line 6, the GPS position 9) — summed
+/// over those columns only, in the dense product's order: the skipped terms are exact zeros,
+/// so the result is the dense one to the last bit, at a fraction of its N·M·N products (the
+/// innovation and the update each need it, once per aid source and epoch).
+fn h_times_p<const M: usize>(h: &SMatrix<f64, M, N>, p: &Cov) -> SMatrix<f64, M, N> {
+    let mut hp = SMatrix::<f64, M, N>::zeros();
+    for c in 0..N {
+        let h_col = h.column(c);
+        if h_col.iter().all(|&v| v == 0.0) {
+            continue;
+        }
+        for j in 0..N {
+            let p_cj = p[(c, j)];
+            for m in 0..M {
+                hp[(m, j)] += h_col[m] * p_cj;
+            }
+        }
+    }
+    hp
+}
+
+/// A · Hᵀ for an M × N matrix A (H P, here), over H's non-zero columns only (see
+/// [`h_times_p`]).
+fn times_ht<const M: usize>(a: &SMatrix<f64, M, N>, h: &SMatrix<f64, M, N>) -> SMatrix<f64, M, M> {
+    let mut out = SMatrix::<f64, M, M>::zeros();
+    for c in 0..N {
+        let h_col = h.column(c);
+        if h_col.iter().all(|&v| v == 0.0) {
+            continue;
+        }
+        for j in 0..M {
+            for i in 0..M {
+                out[(i, j)] += a[(i, c)] * h_col[j];
+            }
+        }
+    }
+    out
+}
+
 /// The outcome of one measurement update before it is applied.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Innovation<const M: usize> {
@@ -253,7 +293,7 @@ pub fn innovation<const M: usize>(
     r: &SMatrix<f64, M, M>,
     y: &SVector<f64, M>,
 ) -> Option<(Innovation<M>, SMatrix<f64, M, M>)> {
-    let s = h * p * h.transpose() + r;
+    let s = times_ht(&h_times_p(h, p), h) + r;
     let s_inv = s.try_inverse()?;
     let test_ratio = (y.transpose() * s_inv * y)[(0, 0)];
     test_ratio.is_finite().then_some((
@@ -291,7 +331,7 @@ pub fn update_considering<const M: usize>(
     s_inv: &SMatrix<f64, M, M>,
     considered: &[usize],
 ) -> ErrorVector {
-    let hp = h * *p;
+    let hp = h_times_p(h, p);
     // P Hᵀ = (H P)ᵀ, P being symmetric.
     let pht = hp.transpose();
     let mut k = pht * s_inv;
@@ -301,7 +341,7 @@ pub fn update_considering<const M: usize>(
     // (I − KH) P (I − KH)ᵀ + K R Kᵀ evaluated through the rank-M structure of KH: X = P − K(HP),
     // then X (I − KH)ᵀ = X − (XHᵀ)Kᵀ with XHᵀ = PHᵀ − K(HPHᵀ) — the same expression, three
     // N × M × N products instead of two dense N × N × N ones.
-    let hpht = hp * h.transpose();
+    let hpht = times_ht(&hp, h);
     let x = *p - k * hp;
     let xht = pht - k * hpht;
     *p = x - (xht - k * r) * k.transpose();
@@ -324,6 +364,20 @@ mod tests {
             accel_bias_m_s2: 1e-2,
             accel_bias_tau_s: 100.0,
         }
+    }
+
+    #[test]
+    fn the_sparse_products_equal_the_dense_ones() {
+        let a = Cov::from_fn(|i, j| ((i * 7 + j * 11) % 13) as f64 * 0.1 - 0.4);
+        let p = a * a.transpose();
+        let mut h = SMatrix::<f64, 3, N>::zeros();
+        h.fixed_view_mut::<3, 3>(0, ATT)
+            .copy_from(&skew(&Vector3::new(0.1, -0.3, 9.8)));
+        h.fixed_view_mut::<3, 3>(0, BA)
+            .copy_from(&Matrix3::new(0.9, 0.1, 0.0, -0.1, 0.9, 0.2, 0.0, 0.3, 1.0));
+        let hp = h_times_p(&h, &p);
+        assert!((hp - h * p).norm() <= 1e-12 * (h * p).norm());
+        assert!((times_ht(&hp, &h) - h * p * h.transpose()).norm() <= 1e-12 * hp.norm());
     }
 
     #[test]
