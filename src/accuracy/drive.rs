@@ -37,6 +37,15 @@ pub const GPS_RATE_HZ: f64 = 1.0;
 /// The RMS read-outs start this long after Initialize (the first fixes set the position).
 pub const SETTLE_S: f64 = 10.0;
 
+/// When the scenario's Initialize comes, s (its start where it has none).
+pub fn initialize_s(scenario: &Scenario) -> f64 {
+    scenario
+        .schedule()
+        .into_iter()
+        .find(|(_, c)| *c == Command::Initialize)
+        .map_or(0.0, |(t_s, _)| t_s)
+}
+
 /// One drive.
 #[derive(Debug, Clone)]
 pub struct DriveResult {

@@ -19,10 +19,21 @@
 //! Each horizontal axis has its own accelerometer, independent and alike, so the horizontal
 //! error's 95th percentile is σ·√(−2 ln 0.05) (a Rayleigh distribution); along one axis — the
 //! track of a car on a straight, which the non-holonomic constraint does not see — 1.96 σ.
+//!
+//! The same reasoning gives the floor of the tilt in a GPS-aided run ([`tilt_rms_floor_rad`]):
+//! a velocity known exactly at every instant fixes the specific-force error δθ × f + C·δf,
+//! but on a straight a tilt and a horizontal accelerometer bias make the same error, and only
+//! the motion (turns, which turn the bias against the tilt; accelerations, which show the tilt
+//! in the vertical) and the two errors' own dynamics (the gyros drive the tilt, the flicker the
+//! bias) tell them apart. A Kalman filter over exactly those errors, fed that perfect
+//! measurement along the scenario's true motion, is the best any estimator can do with them.
 
 use crate::board::PartErrors;
+use crate::nav::filter::eskf::skew;
 use crate::source::sim::errors::flicker_terms;
-use nalgebra::{DMatrix, DVector};
+use crate::source::sim::scenario::Scenario;
+use crate::source::sim::{DEFAULT_POWERED_BEFORE_S, kinematics_at};
+use nalgebra::{DMatrix, DVector, Matrix3};
 
 /// Step of the recursion, s: the simulator's own order of magnitude (300 Hz runs move the bias
 /// every few ms; the fastest term has τ = 1 s, 50 steps).
@@ -111,6 +122,139 @@ fn position_sigma_m(accel: &PartErrors, read_s: &[f64], each_known: bool) -> Vec
     out
 }
 
+/// Step of the tilt floor's recursion, s: the filter's own epoch is 0.02 s; the motion of a
+/// car or a hand changes little within 0.05 s, and the fastest term (1 s) is discretised
+/// exactly.
+const TILT_STEP_S: f64 = 0.05;
+/// The "perfect" velocity's noise as an acceleration, m/s² (10 µg: far below every bias; the
+/// floor does not move between 1e-4 and 1e-2, measured).
+const PERFECT_ACCEL_SIGMA_M_S2: f64 = 1e-4;
+
+/// One sensor's wander as states: its Gauss–Markov terms (σ, τ) and its rate random walk.
+struct Wander {
+    terms: Vec<(f64, f64)>,
+    walk_si_per_sqrt_s: f64,
+}
+
+impl Wander {
+    fn of(part: &PartErrors) -> Self {
+        Self {
+            terms: flicker_terms(part.bias_instability_si, part.bias_correlation_s)
+                .into_iter()
+                .filter(|&(sigma, _)| sigma > 0.0)
+                .collect(),
+            walk_si_per_sqrt_s: part.rate_random_walk_si_per_sqrt_s,
+        }
+    }
+
+    fn states(&self) -> usize {
+        self.terms.len() + 1
+    }
+}
+
+/// The tilt RMS (world east and north, from `from_s` to the scenario's end, rad) that an
+/// estimator knowing the velocity exactly at every instant, the gyros' scale and alignment,
+/// and the tilt at the start would still have on `scenario`: what the gyros' and the
+/// accelerometers' bias wander (their Gauss–Markov terms and random walk, as the simulator
+/// draws them) and the gyros' white noise leave. The heading starts with `heading_sigma_rad`.
+/// Each errors left out (scale, misalignment, temperature, the GPS's own noise) would only
+/// raise it: a floor.
+pub fn tilt_rms_floor_rad(
+    scenario: &Scenario,
+    gyros: &[PartErrors; 3],
+    accels: &[PartErrors; 3],
+    heading_sigma_rad: f64,
+    from_s: f64,
+) -> f64 {
+    // States: the attitude error (world), then each gyro's and each accelerometer's wander.
+    let wander: Vec<Wander> = gyros.iter().chain(accels).map(Wander::of).collect();
+    let mut first = Vec::with_capacity(6);
+    let mut n = 3;
+    for w in &wander {
+        first.push(n);
+        n += w.states();
+    }
+    let mut decay = DVector::from_element(n, 1.0);
+    let mut q = DMatrix::<f64>::zeros(n, n);
+    let mut p = DMatrix::<f64>::zeros(n, n);
+    p[(2, 2)] = heading_sigma_rad.powi(2);
+    for (w, &k0) in wander.iter().zip(&first) {
+        for (i, &(sigma, tau)) in w.terms.iter().enumerate() {
+            let a = (-TILT_STEP_S / tau).exp();
+            decay[k0 + i] = a;
+            q[(k0 + i, k0 + i)] = sigma * sigma * (1.0 - a * a);
+            p[(k0 + i, k0 + i)] = sigma * sigma;
+        }
+        // The walk has run since the board was switched on.
+        let walk = k0 + w.terms.len();
+        q[(walk, walk)] = w.walk_si_per_sqrt_s.powi(2) * TILT_STEP_S;
+        p[(walk, walk)] = w.walk_si_per_sqrt_s.powi(2) * DEFAULT_POWERED_BEFORE_S;
+    }
+    let gyro_noise = Matrix3::from_diagonal(&nalgebra::Vector3::from_fn(|i, _| {
+        gyros[i].noise_density_si_per_sqrt_hz.powi(2) * TILT_STEP_S
+    }));
+    let r = DMatrix::<f64>::identity(3, 3) * PERFECT_ACCEL_SIGMA_M_S2.powi(2);
+
+    let duration_s = scenario.duration_s();
+    let (mut sum, mut count) = (0.0, 0u64);
+    let mut f = DMatrix::<f64>::identity(n, n);
+    let mut h = DMatrix::<f64>::zeros(3, n);
+    let mut t_s = 0.0;
+    while t_s <= duration_s {
+        let kin = kinematics_at(scenario, t_s, 25.0);
+        let c = kin.truth.world_from_body.to_rotation_matrix().into_inner();
+        let force_world = c * kin.specific_force_body_m_s2;
+        // δθ̇ = −C·δω: every state of gyro axis i drives the attitude along C's column i.
+        f.fill(0.0);
+        f.set_diagonal(&decay);
+        f[(0, 0)] = 1.0;
+        f[(1, 1)] = 1.0;
+        f[(2, 2)] = 1.0;
+        for (axis, (w, &k0)) in wander.iter().zip(&first).take(3).enumerate() {
+            for k in k0..k0 + w.states() {
+                for row in 0..3 {
+                    f[(row, k)] = -c[(row, axis)] * TILT_STEP_S;
+                }
+            }
+        }
+        p = &f * &p * f.transpose() + &q;
+        let noise_world = c * gyro_noise * c.transpose();
+        for i in 0..3 {
+            for j in 0..3 {
+                p[(i, j)] += noise_world[(i, j)];
+            }
+        }
+        // δv̇ = δθ × f + C·δf_body, measured without (appreciable) noise.
+        h.fill(0.0);
+        let lever = -skew(&force_world);
+        for i in 0..3 {
+            for j in 0..3 {
+                h[(i, j)] = lever[(i, j)];
+            }
+        }
+        for (axis, (w, &k0)) in wander.iter().zip(&first).skip(3).enumerate() {
+            for k in k0..k0 + w.states() {
+                for row in 0..3 {
+                    h[(row, k)] = c[(row, axis)];
+                }
+            }
+        }
+        let ph = &p * h.transpose();
+        let s = &h * &ph + &r;
+        if let Some(s_inv) = s.try_inverse() {
+            let k = &ph * s_inv;
+            p -= &k * ph.transpose();
+            p = (&p + p.transpose()) * 0.5;
+        }
+        if t_s >= from_s {
+            sum += (p[(0, 0)] + p[(1, 1)]).max(0.0);
+            count += 1;
+        }
+        t_s += TILT_STEP_S;
+    }
+    (sum / count.max(1) as f64).sqrt()
+}
+
 fn predict_terms(p: &DMatrix<f64>, a: &DVector<f64>, q: &DVector<f64>) -> DMatrix<f64> {
     let mut next = p.clone();
     for i in 0..p.nrows() {
@@ -130,7 +274,7 @@ mod tests {
 
     fn adxl210() -> PartErrors {
         let board = BoardDescription::seed();
-        board.part_errors(Channel::Ax).clone()
+        *board.part_errors(Channel::Ax)
     }
 
     #[test]
@@ -176,6 +320,39 @@ mod tests {
         );
         // The seed's ADXL210 (5.83 mg over 1–1000 s): the figure the README quotes.
         assert!((10.0..12.5).contains(&floor), "{floor} m");
+    }
+
+    fn seed_parts() -> ([PartErrors; 3], [PartErrors; 3]) {
+        use crate::board::{ACCEL_CHANNELS, GYRO_CHANNELS};
+        let board = BoardDescription::seed();
+        (
+            GYRO_CHANNELS.map(|c| *board.part_errors(c)),
+            ACCEL_CHANNELS.map(|c| *board.part_errors(c)),
+        )
+    }
+
+    #[test]
+    fn the_drive_leaves_its_tilt_floor() {
+        // The seed's board on the drive: the floor the README quotes (0.38°, computed by a
+        // scratch script from the same model before it was written here), above the GPS
+        // issue's 0.3°. Without the accelerometers' wander only a turn about the specific force
+        // itself stays hidden (δθ ∥ f: a heading error, which an acceleration tips into the
+        // tilt's axes): a few hundredths of a degree.
+        let scenario = Scenario::builtin("drive").unwrap();
+        let (gyros, accels) = seed_parts();
+        let floor = tilt_rms_floor_rad(&scenario, &gyros, &accels, 2f64.to_radians(), 29.0);
+        assert!(
+            (0.33..0.43).contains(&floor.to_degrees()),
+            "{}°",
+            floor.to_degrees()
+        );
+        let quiet = accels.map(|mut p| {
+            p.bias_instability_si = 0.0;
+            p.rate_random_walk_si_per_sqrt_s = 0.0;
+            p
+        });
+        let without = tilt_rms_floor_rad(&scenario, &gyros, &quiet, 2f64.to_radians(), 29.0);
+        assert!(without.to_degrees() < 0.05, "{}°", without.to_degrees());
     }
 
     #[test]

@@ -17,7 +17,7 @@ pub mod drive;
 pub mod floor;
 pub mod walk;
 
-use crate::board::{ACCEL_CHANNELS, BoardDescription};
+use crate::board::{ACCEL_CHANNELS, BoardDescription, GYRO_CHANNELS};
 use crate::consts::STANDARD_GRAVITY_M_S2;
 use crate::nav::filter::FilterSettings;
 use crate::nav::filter::eskf::ATT;
@@ -422,20 +422,51 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
     // on the straights too, not only in the turns.
     let with_nhc = drive::over_seeds(board, seeds, false, true)?;
     type Readout = fn(&drive::DriveResult) -> [f64; 2];
-    let readouts: [(&str, Readout, &str, f64); 3] = [
-        ("horizontal position RMS", |r| r.position_rms_m, "m", 1.5),
-        ("tilt RMS", |r| r.tilt_rms_deg, "°", 0.3),
-        ("heading RMS", |r| r.heading_rms_deg, "°", 1.0),
+    // The tilt's floor on this drive (see `floor`): what the bias wander and the gyros' noise
+    // leave to an estimator that knew the velocity exactly — the non-holonomic constraint,
+    // which is a velocity aid, cannot go below it either.
+    let tilt_floor_deg = {
+        let scenario =
+            Scenario::builtin("drive").ok_or_else(|| anyhow!("no built-in scenario drive"))?;
+        let filter = FilterSettings::from_board(board);
+        floor::tilt_rms_floor_rad(
+            &scenario,
+            &GYRO_CHANNELS.map(|c| *board.part_errors(c)),
+            &ACCEL_CHANNELS.map(|c| *board.part_errors(c)),
+            filter.declared_heading_sigma_rad.unwrap_or(0.0),
+            drive::initialize_s(&scenario) + drive::SETTLE_S,
+        )
+        .to_degrees()
+    };
+    let readouts: [(&str, Readout, &str, f64, Option<f64>); 3] = [
+        (
+            "horizontal position RMS",
+            |r| r.position_rms_m,
+            "m",
+            1.5,
+            None,
+        ),
+        (
+            "tilt RMS",
+            |r| r.tilt_rms_deg,
+            "°",
+            0.3,
+            Some(tilt_floor_deg),
+        ),
+        ("heading RMS", |r| r.heading_rms_deg, "°", 1.0, None),
     ];
     for (indent, runs) in [("", &runs), ("  ", &with_nhc)] {
         if !indent.is_empty() {
             outln!("  with the non-holonomic constraint (--nhc on):")?;
         }
-        for (name, pick, unit, target) in readouts {
+        for (name, pick, unit, target, floor) in readouts {
             let v = [0, 1].map(|k| runs.iter().map(|r| pick(r)[k]).collect::<Vec<_>>());
-            target_line(&format!("{indent}{name}"), &v, unit, "", target)?;
+            target_line(&format!("{indent}{name}"), &v, unit, "", target, floor)?;
         }
     }
+    outln!(
+        "  floor of the tilt RMS for any estimator on this drive: {tilt_floor_deg:.3}° (the velocity known exactly at every instant, the gyros' scale and alignment known; what the gyros' and accelerometers' bias wander and the gyros' noise of the board file leave)"
+    )?;
     // The scale states of the filter: how well the drive's turns taught them, and whether
     // their σ tells the truth (the same binomial reading as the gyro biases at rest).
     let (within, axes, lo, hi) = within_two_sigma(runs.iter().map(|r| &r.gyro_scale_sigmas));
@@ -570,19 +601,24 @@ fn binomial_verdict(
 
 /// One read-out line: the filter's median [worst] over the seeds, the levelling's median, the
 /// seed's figure, and the verdict on the filter's median against `target`.
+/// `floor`: what no estimator goes below (see [`floor`]); a target under it is out of reach.
 fn target_line(
     name: &str,
     v: &[Vec<f64>; 2],
     unit: &str,
     seed: &str,
     target: f64,
+    floor: Option<f64>,
 ) -> std::io::Result<()> {
+    let judged = match floor {
+        Some(f) if target < f => "out of reach: below the floor",
+        _ => verdict(median(v[1].clone()) <= target),
+    };
     outln!(
-        "  {name:<40} {:>7.3} [{:>7.3}] {unit:<3} {:>8.3} {unit:<3} {seed:<9} ≤ {target} {unit}: {}",
+        "  {name:<40} {:>7.3} [{:>7.3}] {unit:<3} {:>8.3} {unit:<3} {seed:<9} ≤ {target} {unit}: {judged}",
         median(v[1].clone()),
         max(&v[1]),
         median(v[0].clone()),
-        verdict(median(v[1].clone()) <= target)
     )
 }
 
@@ -615,8 +651,8 @@ fn attitude_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
     )?;
     // The verdict is on the median, as the seed's tables give medians; the worst seed is shown.
     let line = target_line;
-    line("position", &pos, "m", "40 m", 0.05)?;
-    line("tilt", &tilt, "°", "1.0–1.9°", 0.1)?;
+    line("position", &pos, "m", "40 m", 0.05, None)?;
+    line("tilt", &tilt, "°", "1.0–1.9°", 0.1, None)?;
     let wander = col(&|r| r.tilt_bias_wander_deg);
     outln!(
         "  {:<40} {:>7.3} [{:>7.3}] °   (the accelerometers' bias change since the Null, over g: the tilt of an estimator that follows the plumb line alone)",
@@ -624,7 +660,7 @@ fn attitude_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         median(wander.clone()),
         max(&wander)
     )?;
-    line("heading drift", &head, "°", "1.1–1.5°", 0.2)?;
+    line("heading drift", &head, "°", "1.1–1.5°", 0.2, None)?;
     let (within, axes, lo, hi) = within_two_sigma(still.iter().map(|r| &r.gyro_bias_sigmas));
     outln!(
         "  gyro bias within 2σ of the truth at 30 s: {within} of {axes} axes ({:.0} %; a Gaussian error is within 2σ 95.4 % of the time, so {lo}–{hi} of {axes}): {}",
@@ -641,7 +677,7 @@ fn attitude_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
             runs.iter().map(|r| r.tilt_rms_deg[0]).collect::<Vec<_>>(),
             runs.iter().map(|r| r.tilt_rms_deg[1]).collect::<Vec<_>>(),
         ];
-        line(scenario, &v, "°", seed_figure, 0.5)?;
+        line(scenario, &v, "°", seed_figure, 0.5, None)?;
         dynamic.push((scenario, runs));
     }
     let mut sets = vec![("still", &still)];
