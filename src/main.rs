@@ -15,7 +15,30 @@ use std::process::ExitCode;
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
+/// mimalloc v3 keeps freed memory for a second before it returns it to the system; an hour
+/// logged to a `.rrd` — Rerun's chunks and its growing file index, the navigation's batches,
+/// most freed on another thread than the one that made them — then peaks at 320–460 MB of
+/// resident memory, where the live data are ~60 MB (massif, on the system allocator). A purge
+/// delay of 10 ms (the figure mimalloc's own header gives as its default) holds the hour to
+/// 276–279 MB (1 ms: 249–269 MB, 100 ms: 285–308 MB), the wall time within the machine's
+/// noise (`bench`, README "Speed and memory"). The bindings name only mimalloc's stable
+/// options, so this is its v3 `mi_option_e` number — changed only if it reads its v3 default
+/// (1000 ms), so that another numbering leaves the allocator as it was.
+fn tune_allocator() {
+    use libmimalloc_sys::{mi_option_get, mi_option_set, mi_option_t};
+    const PURGE_DELAY: mi_option_t = 15;
+    const PURGE_DELAY_DEFAULT_MS: std::ffi::c_long = 1000;
+    const PURGE_DELAY_MS: std::ffi::c_long = 10;
+    // SAFETY: a read and a write of mimalloc's option table, before any other thread starts.
+    unsafe {
+        if mi_option_get(PURGE_DELAY) == PURGE_DELAY_DEFAULT_MS {
+            mi_option_set(PURGE_DELAY, PURGE_DELAY_MS);
+        }
+    }
+}
+
 fn main() -> ExitCode {
+    tune_allocator();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // Help asked for, or given because a subcommand is missing (`calibrate`): the help,
