@@ -26,7 +26,9 @@
 //! the motion (turns, which turn the bias against the tilt; accelerations, which show the tilt
 //! in the vertical) and the two errors' own dynamics (the gyros drive the tilt, the flicker the
 //! bias) tell them apart. A Kalman filter over exactly those errors, fed that perfect
-//! measurement along the scenario's true motion, is the best any estimator can do with them.
+//! measurement along the scenario's true motion — and the gyros' bias, also without noise,
+//! wherever the board does not turn (the filter's zero-rate updates take it on a car's
+//! straights as at rest) — is the best any estimator can do with them.
 
 use crate::board::PartErrors;
 use crate::nav::filter::eskf::skew;
@@ -130,6 +132,22 @@ const TILT_STEP_S: f64 = 0.05;
 /// floor does not move between 1e-4 and 1e-2, measured).
 const PERFECT_ACCEL_SIGMA_M_S2: f64 = 1e-4;
 
+/// The "perfect" zero-rate measurement's noise, rad/s (0.00001 °/s), and the true rate below
+/// which the board counts as not turning (a scenario's straights and rests read exactly 0).
+const PERFECT_RATE_SIGMA_RAD_S: f64 = 1e-7;
+const NOT_TURNING_RAD_S: f64 = 1e-6;
+
+/// A Kalman update of the covariance alone (the floor needs no estimate).
+fn measure(p: &mut DMatrix<f64>, h: &DMatrix<f64>, r: &DMatrix<f64>) {
+    let ph = &*p * h.transpose();
+    let s = h * &ph + r;
+    if let Some(s_inv) = s.try_inverse() {
+        let k = &ph * s_inv;
+        *p -= &k * ph.transpose();
+        *p = (&*p + p.transpose()) * 0.5;
+    }
+}
+
 /// One sensor's wander as states: its Gauss–Markov terms (σ, τ) and its rate random walk.
 struct Wander {
     terms: Vec<(f64, f64)>,
@@ -153,12 +171,12 @@ impl Wander {
 }
 
 /// The tilt RMS (world east and north, from `from_s` to the scenario's end, rad) that an
-/// estimator knowing the velocity exactly at every instant, the gyros' scale and alignment,
-/// and the tilt at the start would still have on `scenario`: what the gyros' and the
-/// accelerometers' bias wander (their Gauss–Markov terms and random walk, as the simulator
-/// draws them) and the gyros' white noise leave. The heading starts with `heading_sigma_rad`.
-/// Each errors left out (scale, misalignment, temperature, the GPS's own noise) would only
-/// raise it: a floor.
+/// estimator knowing the velocity exactly at every instant, the gyros' bias exactly whenever
+/// the board does not turn, the gyros' scale and alignment, and the tilt at the start would
+/// still have on `scenario`: what the gyros' and the accelerometers' bias wander (their
+/// Gauss–Markov terms and random walk, as the simulator draws them) and the gyros' white
+/// noise leave. The heading starts with `heading_sigma_rad`. Every error left out (scale,
+/// misalignment, temperature, the GPS's own noise) would only raise it: a floor.
 pub fn tilt_rms_floor_rad(
     scenario: &Scenario,
     gyros: &[PartErrors; 3],
@@ -194,6 +212,7 @@ pub fn tilt_rms_floor_rad(
         gyros[i].noise_density_si_per_sqrt_hz.powi(2) * TILT_STEP_S
     }));
     let r = DMatrix::<f64>::identity(3, 3) * PERFECT_ACCEL_SIGMA_M_S2.powi(2);
+    let r_rate = DMatrix::<f64>::identity(3, 3) * PERFECT_RATE_SIGMA_RAD_S.powi(2);
 
     let duration_s = scenario.duration_s();
     let (mut sum, mut count) = (0.0, 0u64);
@@ -239,12 +258,18 @@ pub fn tilt_rms_floor_rad(
                 }
             }
         }
-        let ph = &p * h.transpose();
-        let s = &h * &ph + &r;
-        if let Some(s_inv) = s.try_inverse() {
-            let k = &ph * s_inv;
-            p -= &k * ph.transpose();
-            p = (&p + p.transpose()) * 0.5;
+        measure(&mut p, &h, &r);
+        // Where the board does not turn, the gyros read their bias: the filter's zero-rate
+        // updates use that on a car's straights too (its rest detector sees no rotation and a
+        // constant specific force). Granted here without noise, so the floor stays one.
+        if kin.body_rate_rad_s.norm() < NOT_TURNING_RAD_S {
+            let mut hz = DMatrix::<f64>::zeros(3, n);
+            for (axis, (w, &k0)) in wander.iter().zip(&first).take(3).enumerate() {
+                for k in k0..k0 + w.states() {
+                    hz[(axis, k)] = 1.0;
+                }
+            }
+            measure(&mut p, &hz, &r_rate);
         }
         if t_s >= from_s {
             sum += (p[(0, 0)] + p[(1, 1)]).max(0.0);
@@ -333,16 +358,15 @@ mod tests {
 
     #[test]
     fn the_drive_leaves_its_tilt_floor() {
-        // The seed's board on the drive: the floor the README quotes (0.38°, computed by a
-        // scratch script from the same model before it was written here), above the GPS
-        // issue's 0.3°. Without the accelerometers' wander only a turn about the specific force
-        // itself stays hidden (δθ ∥ f: a heading error, which an acceleration tips into the
-        // tilt's axes): a few hundredths of a degree.
+        // The seed's board on the drive: the floor the README quotes (0.24°, computed by a
+        // scratch script from the same model before it was written here). Without the
+        // accelerometers' wander only a turn about the specific force itself stays hidden
+        // (δθ ∥ f: a heading error, which an acceleration tips into the tilt's axes).
         let scenario = Scenario::builtin("drive").unwrap();
         let (gyros, accels) = seed_parts();
         let floor = tilt_rms_floor_rad(&scenario, &gyros, &accels, 2f64.to_radians(), 29.0);
         assert!(
-            (0.33..0.43).contains(&floor.to_degrees()),
+            (0.2..0.29).contains(&floor.to_degrees()),
             "{}°",
             floor.to_degrees()
         );

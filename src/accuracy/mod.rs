@@ -423,8 +423,8 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
     let with_nhc = drive::over_seeds(board, seeds, false, true)?;
     type Readout = fn(&drive::DriveResult) -> [f64; 2];
     // The tilt's floor on this drive (see `floor`): what the bias wander and the gyros' noise
-    // leave to an estimator that knew the velocity exactly — the non-holonomic constraint,
-    // which is a velocity aid, cannot go below it either.
+    // leave to an estimator that knew the velocity exactly, and the gyros' bias wherever the
+    // car does not turn — the non-holonomic constraint, a velocity aid, cannot go below it.
     let tilt_floor_deg = {
         let scenario =
             Scenario::builtin("drive").ok_or_else(|| anyhow!("no built-in scenario drive"))?;
@@ -465,7 +465,7 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         }
     }
     outln!(
-        "  floor of the tilt RMS for any estimator on this drive: {tilt_floor_deg:.3}° (the velocity known exactly at every instant, the gyros' scale and alignment known; what the gyros' and accelerometers' bias wander and the gyros' noise of the board file leave)"
+        "  floor of the tilt RMS for any estimator on this drive: {tilt_floor_deg:.3}° (the velocity known exactly at every instant, the gyros' bias wherever the car does not turn, their scale and alignment; what the gyros' and accelerometers' bias wander and the gyros' noise of the board file leave)"
     )?;
     // The scale states of the filter: how well the drive's turns taught them, and whether
     // their σ tells the truth (the same binomial reading as the gyro biases at rest).
