@@ -20,7 +20,7 @@
 //! error's 95th percentile is σ·√(−2 ln 0.05) (a Rayleigh distribution); along one axis — the
 //! track of a car on a straight, which the non-holonomic constraint does not see — 1.96 σ.
 //!
-//! The same reasoning gives the floor of the tilt in a GPS-aided run ([`tilt_rms_floor_rad`]):
+//! The same reasoning gives the floor of the tilt in a GPS-aided run ([`tilt_rms_rad`]):
 //! a velocity known exactly at every instant fixes the specific-force error δθ × f + C·δf,
 //! but on a straight a tilt and a horizontal accelerometer bias make the same error, and only
 //! the motion (turns, which turn the bias against the tilt; accelerations, which show the tilt
@@ -127,10 +127,10 @@ fn position_sigma_m(accel: &PartErrors, read_s: &[f64], each_known: bool) -> Vec
 /// Step of the tilt floor's recursion, s: the filter's own epoch is 0.02 s; the motion of a
 /// car or a hand changes little within 0.05 s, and the fastest term (1 s) is discretised
 /// exactly.
-const TILT_STEP_S: f64 = 0.05;
-/// The "perfect" velocity's noise as an acceleration, m/s² (10 µg: far below every bias; the
-/// floor does not move between 1e-4 and 1e-2, measured).
-const PERFECT_ACCEL_SIGMA_M_S2: f64 = 1e-4;
+pub const TILT_STEP_S: f64 = 0.05;
+/// The "perfect" velocity's noise, m/s (0.1 mm/s at every step: its derivative far below
+/// every bias).
+const PERFECT_VELOCITY_SIGMA_M_S: f64 = 1e-4;
 
 /// The "perfect" zero-rate measurement's noise, rad/s (0.00001 °/s), and the true rate below
 /// which the board counts as not turning (a scenario's straights and rests read exactly 0).
@@ -170,24 +170,61 @@ impl Wander {
     }
 }
 
-/// The tilt RMS (world east and north, from `from_s` to the scenario's end, rad) that an
-/// estimator knowing the velocity exactly at every instant, the gyros' bias exactly whenever
-/// the board does not turn, the gyros' scale and alignment, and the tilt at the start would
-/// still have on `scenario`: what the gyros' and the accelerometers' bias wander (their
-/// Gauss–Markov terms and random walk, as the simulator draws them) and the gyros' white
-/// noise leave. The heading starts with `heading_sigma_rad`. Every error left out (scale,
-/// misalignment, temperature, the GPS's own noise) would only raise it: a floor.
-pub fn tilt_rms_floor_rad(
+/// What the estimator of [`tilt_rms_rad`] is told, besides the tilt at the start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TiltAids {
+    /// 1 σ of a velocity measurement per axis, m/s, and the interval between them, s.
+    pub velocity_sigma_m_s: f64,
+    pub velocity_every_s: f64,
+    /// 1 σ per axis of the gyros' bias measured wherever the board does not turn, rad/s, at
+    /// every step (None: never).
+    pub zero_rate_sigma_rad_s: Option<f64>,
+}
+
+impl TiltAids {
+    /// The floor: the velocity at every step and the gyros' bias wherever the board does not
+    /// turn, both without (appreciable) noise.
+    pub const PERFECT: Self = Self {
+        velocity_sigma_m_s: PERFECT_VELOCITY_SIGMA_M_S,
+        velocity_every_s: TILT_STEP_S,
+        zero_rate_sigma_rad_s: Some(PERFECT_RATE_SIGMA_RAD_S),
+    };
+
+    /// The filter's own aids in a GPS run: velocity fixes of `sigma` every `every_s`, and
+    /// zero-rate updates where the board does not turn, each the mean of the gyros' white
+    /// noise `gyro_noise_rad_s_rt_hz` over a step (the filter's rest detector takes a car's
+    /// straights for still).
+    pub fn gps(sigma_m_s: f64, every_s: f64, gyro_noise_rad_s_rt_hz: f64) -> Self {
+        Self {
+            velocity_sigma_m_s: sigma_m_s,
+            velocity_every_s: every_s,
+            zero_rate_sigma_rad_s: Some(gyro_noise_rad_s_rt_hz / TILT_STEP_S.sqrt()),
+        }
+    }
+}
+
+/// The tilt RMS (world east and north, from `from_s` to the scenario's end, rad) of the best
+/// estimator of the errors of these kinds — the gyros' and the accelerometers' bias wander
+/// (their Gauss–Markov terms and random walk, as the simulator draws them) and the sensors'
+/// white noise — told `aids` along `scenario`'s true motion, the gyros' scale and alignment
+/// and the tilt at the start. The heading starts with `heading_sigma_rad`. Every error left
+/// out (scale, misalignment, temperature) would only raise it; with [`TiltAids::PERFECT`]
+/// it is a floor for any estimator.
+pub fn tilt_rms_rad(
     scenario: &Scenario,
     gyros: &[PartErrors; 3],
     accels: &[PartErrors; 3],
+    aids: TiltAids,
     heading_sigma_rad: f64,
     from_s: f64,
 ) -> f64 {
-    // States: the attitude error (world), then each gyro's and each accelerometer's wander.
+    // States: the attitude error (world), the velocity error (world), then each gyro's and
+    // each accelerometer's wander.
+    const ATT: usize = 0;
+    const VEL: usize = 3;
     let wander: Vec<Wander> = gyros.iter().chain(accels).map(Wander::of).collect();
     let mut first = Vec::with_capacity(6);
-    let mut n = 3;
+    let mut n = 6;
     for w in &wander {
         first.push(n);
         n += w.states();
@@ -195,7 +232,7 @@ pub fn tilt_rms_floor_rad(
     let mut decay = DVector::from_element(n, 1.0);
     let mut q = DMatrix::<f64>::zeros(n, n);
     let mut p = DMatrix::<f64>::zeros(n, n);
-    p[(2, 2)] = heading_sigma_rad.powi(2);
+    p[(ATT + 2, ATT + 2)] = heading_sigma_rad.powi(2);
     for (w, &k0) in wander.iter().zip(&first) {
         for (i, &(sigma, tau)) in w.terms.iter().enumerate() {
             let a = (-TILT_STEP_S / tau).exp();
@@ -208,74 +245,78 @@ pub fn tilt_rms_floor_rad(
         q[(walk, walk)] = w.walk_si_per_sqrt_s.powi(2) * TILT_STEP_S;
         p[(walk, walk)] = w.walk_si_per_sqrt_s.powi(2) * DEFAULT_POWERED_BEFORE_S;
     }
-    let gyro_noise = Matrix3::from_diagonal(&nalgebra::Vector3::from_fn(|i, _| {
-        gyros[i].noise_density_si_per_sqrt_hz.powi(2) * TILT_STEP_S
-    }));
-    let r = DMatrix::<f64>::identity(3, 3) * PERFECT_ACCEL_SIGMA_M_S2.powi(2);
-    let r_rate = DMatrix::<f64>::identity(3, 3) * PERFECT_RATE_SIGMA_RAD_S.powi(2);
+    let white = |parts: &[PartErrors; 3]| {
+        Matrix3::from_diagonal(&nalgebra::Vector3::from_fn(|i, _| {
+            parts[i].noise_density_si_per_sqrt_hz.powi(2) * TILT_STEP_S
+        }))
+    };
+    let (gyro_noise, accel_noise) = (white(gyros), white(accels));
+    let r_velocity = DMatrix::<f64>::identity(3, 3) * aids.velocity_sigma_m_s.powi(2);
+    let mut h_velocity = DMatrix::<f64>::zeros(3, n);
+    let mut h_rate = DMatrix::<f64>::zeros(3, n);
+    for k in 0..3 {
+        h_velocity[(k, VEL + k)] = 1.0;
+    }
+    for (axis, (w, &k0)) in wander.iter().zip(&first).take(3).enumerate() {
+        for k in k0..k0 + w.states() {
+            h_rate[(axis, k)] = 1.0;
+        }
+    }
+    let velocity_every = (aids.velocity_every_s / TILT_STEP_S).round().max(1.0) as u64;
 
     let duration_s = scenario.duration_s();
     let (mut sum, mut count) = (0.0, 0u64);
     let mut f = DMatrix::<f64>::identity(n, n);
-    let mut h = DMatrix::<f64>::zeros(3, n);
+    let mut step = 0u64;
     let mut t_s = 0.0;
     while t_s <= duration_s {
         let kin = kinematics_at(scenario, t_s, 25.0);
         let c = kin.truth.world_from_body.to_rotation_matrix().into_inner();
         let force_world = c * kin.specific_force_body_m_s2;
-        // δθ̇ = −C·δω: every state of gyro axis i drives the attitude along C's column i.
         f.fill(0.0);
         f.set_diagonal(&decay);
-        f[(0, 0)] = 1.0;
-        f[(1, 1)] = 1.0;
-        f[(2, 2)] = 1.0;
-        for (axis, (w, &k0)) in wander.iter().zip(&first).take(3).enumerate() {
+        // δθ̇ = −C·δω: every state of gyro axis i drives the attitude along C's column i;
+        // δv̇ = δθ × f + C·δf: the accelerometers' states drive the velocity the same way.
+        let lever = -skew(&force_world) * TILT_STEP_S;
+        for i in 0..3 {
+            for j in 0..3 {
+                f[(VEL + i, ATT + j)] = lever[(i, j)];
+            }
+        }
+        for (axis, (w, &k0)) in wander.iter().zip(&first).enumerate() {
+            let (row0, sign) = if axis < 3 { (ATT, -1.0) } else { (VEL, 1.0) };
             for k in k0..k0 + w.states() {
                 for row in 0..3 {
-                    f[(row, k)] = -c[(row, axis)] * TILT_STEP_S;
+                    f[(row0 + row, k)] = sign * c[(row, axis % 3)] * TILT_STEP_S;
                 }
             }
         }
         p = &f * &p * f.transpose() + &q;
-        let noise_world = c * gyro_noise * c.transpose();
-        for i in 0..3 {
-            for j in 0..3 {
-                p[(i, j)] += noise_world[(i, j)];
-            }
-        }
-        // δv̇ = δθ × f + C·δf_body, measured without (appreciable) noise.
-        h.fill(0.0);
-        let lever = -skew(&force_world);
-        for i in 0..3 {
-            for j in 0..3 {
-                h[(i, j)] = lever[(i, j)];
-            }
-        }
-        for (axis, (w, &k0)) in wander.iter().zip(&first).skip(3).enumerate() {
-            for k in k0..k0 + w.states() {
-                for row in 0..3 {
-                    h[(row, k)] = c[(row, axis)];
+        for (start, noise) in [(ATT, &gyro_noise), (VEL, &accel_noise)] {
+            let world = c * noise * c.transpose();
+            for i in 0..3 {
+                for j in 0..3 {
+                    p[(start + i, start + j)] += world[(i, j)];
                 }
             }
         }
-        measure(&mut p, &h, &r);
+        if step.is_multiple_of(velocity_every) {
+            measure(&mut p, &h_velocity, &r_velocity);
+        }
         // Where the board does not turn, the gyros read their bias: the filter's zero-rate
         // updates use that on a car's straights too (its rest detector sees no rotation and a
-        // constant specific force). Granted here without noise, so the floor stays one.
-        if kin.body_rate_rad_s.norm() < NOT_TURNING_RAD_S {
-            let mut hz = DMatrix::<f64>::zeros(3, n);
-            for (axis, (w, &k0)) in wander.iter().zip(&first).take(3).enumerate() {
-                for k in k0..k0 + w.states() {
-                    hz[(axis, k)] = 1.0;
-                }
-            }
-            measure(&mut p, &hz, &r_rate);
+        // constant specific force).
+        if let Some(sigma) = aids.zero_rate_sigma_rad_s
+            && kin.body_rate_rad_s.norm() < NOT_TURNING_RAD_S
+        {
+            measure(&mut p, &h_rate, &(DMatrix::identity(3, 3) * sigma * sigma));
         }
         if t_s >= from_s {
-            sum += (p[(0, 0)] + p[(1, 1)]).max(0.0);
+            sum += (p[(ATT, ATT)] + p[(ATT + 1, ATT + 1)]).max(0.0);
             count += 1;
         }
-        t_s += TILT_STEP_S;
+        step += 1;
+        t_s = step as f64 * TILT_STEP_S;
     }
     (sum / count.max(1) as f64).sqrt()
 }
@@ -364,7 +405,8 @@ mod tests {
         // (δθ ∥ f: a heading error, which an acceleration tips into the tilt's axes).
         let scenario = Scenario::builtin("drive").unwrap();
         let (gyros, accels) = seed_parts();
-        let floor = tilt_rms_floor_rad(&scenario, &gyros, &accels, 2f64.to_radians(), 29.0);
+        let heading = 2f64.to_radians();
+        let floor = tilt_rms_rad(&scenario, &gyros, &accels, TiltAids::PERFECT, heading, 29.0);
         assert!(
             (0.2..0.29).contains(&floor.to_degrees()),
             "{}°",
@@ -375,8 +417,18 @@ mod tests {
             p.rate_random_walk_si_per_sqrt_s = 0.0;
             p
         });
-        let without = tilt_rms_floor_rad(&scenario, &gyros, &quiet, 2f64.to_radians(), 29.0);
+        let without = tilt_rms_rad(&scenario, &gyros, &quiet, TiltAids::PERFECT, heading, 29.0);
         assert!(without.to_degrees() < 0.05, "{}°", without.to_degrees());
+        // The filter's own aids (1 Hz velocity of 0.1 m/s, zero rate with the gyros' noise)
+        // with an exact error model: above the floor, as every measurement's noise costs.
+        let own = TiltAids::gps(0.1, 1.0, gyros[0].noise_density_si_per_sqrt_hz);
+        let matched = tilt_rms_rad(&scenario, &gyros, &accels, own, heading, 29.0);
+        assert!(
+            matched > floor * 1.1 && matched.to_degrees() < 0.4,
+            "{}° against {}°",
+            matched.to_degrees(),
+            floor.to_degrees()
+        );
     }
 
     #[test]

@@ -425,18 +425,23 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
     // The tilt's floor on this drive (see `floor`): what the bias wander and the gyros' noise
     // leave to an estimator that knew the velocity exactly, and the gyros' bias wherever the
     // car does not turn — the non-holonomic constraint, a velocity aid, cannot go below it.
-    let tilt_floor_deg = {
+    let (tilt_floor_deg, tilt_matched_deg) = {
         let scenario =
             Scenario::builtin("drive").ok_or_else(|| anyhow!("no built-in scenario drive"))?;
         let filter = FilterSettings::from_board(board);
-        floor::tilt_rms_floor_rad(
-            &scenario,
-            &GYRO_CHANNELS.map(|c| *board.part_errors(c)),
-            &ACCEL_CHANNELS.map(|c| *board.part_errors(c)),
-            filter.declared_heading_sigma_rad.unwrap_or(0.0),
-            drive::initialize_s(&scenario) + drive::SETTLE_S,
-        )
-        .to_degrees()
+        let gyros = GYRO_CHANNELS.map(|c| *board.part_errors(c));
+        let accels = ACCEL_CHANNELS.map(|c| *board.part_errors(c));
+        let heading = filter.declared_heading_sigma_rad.unwrap_or(0.0);
+        let from_s = drive::initialize_s(&scenario) + drive::SETTLE_S;
+        let own = floor::TiltAids::gps(
+            crate::nav::gps::VELOCITY_SIGMA_M_S,
+            1.0 / drive::GPS_RATE_HZ,
+            filter.noise.bias_figures().gyro_rad_s_rt_hz,
+        );
+        let tilt = |aids| {
+            floor::tilt_rms_rad(&scenario, &gyros, &accels, aids, heading, from_s).to_degrees()
+        };
+        (tilt(floor::TiltAids::PERFECT), tilt(own))
     };
     let readouts: [(&str, Readout, &str, f64, Option<f64>); 3] = [
         (
@@ -465,7 +470,7 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         }
     }
     outln!(
-        "  floor of the tilt RMS for any estimator on this drive: {tilt_floor_deg:.3}° (the velocity known exactly at every instant, the gyros' bias wherever the car does not turn, their scale and alignment; what the gyros' and accelerometers' bias wander and the gyros' noise of the board file leave)"
+        "  floor of the tilt RMS on this drive (the bias wander and white noise of the board file, the gyros' scale and alignment known): {tilt_floor_deg:.3}° for any estimator (the velocity exact at every instant, the gyros' bias wherever the car does not turn); {tilt_matched_deg:.3}° for one with the filter's own aids (the GPS velocity, zero rate on the straights with the gyros' noise) and an exact model of those errors"
     )?;
     // The scale states of the filter: how well the drive's turns taught them, and whether
     // their σ tells the truth (the same binomial reading as the gyro biases at rest).
