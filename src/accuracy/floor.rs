@@ -127,12 +127,12 @@ fn position_sigma_m(accel: &PartErrors, read_s: &[f64], each_known: bool) -> Vec
 /// Step of the tilt floor's recursion, s: the filter's own epoch is 0.02 s; the motion of a
 /// car or a hand changes little within 0.05 s, and the fastest term (1 s) is discretised
 /// exactly.
-pub const TILT_STEP_S: f64 = 0.05;
+const TILT_STEP_S: f64 = 0.05;
 /// The "perfect" velocity's noise, m/s (0.1 mm/s at every step: its derivative far below
 /// every bias).
 const PERFECT_VELOCITY_SIGMA_M_S: f64 = 1e-4;
 
-/// The "perfect" zero-rate measurement's noise, rad/s (0.00001 °/s), and the true rate below
+/// The "perfect" zero-rate measurement's noise, rad/s (6·10⁻⁶ °/s), and the true rate below
 /// which the board counts as not turning (a scenario's straights and rests read exactly 0).
 const PERFECT_RATE_SIGMA_RAD_S: f64 = 1e-7;
 const NOT_TURNING_RAD_S: f64 = 1e-6;
