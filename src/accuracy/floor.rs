@@ -58,10 +58,7 @@ pub fn outage_position_sigma_m(accel: &PartErrors, read_s: &[f64]) -> Vec<f64> {
 /// The same, the estimator knowing each term at the start (`each_known`) instead of only
 /// the past of their sum: a lower floor still, which no measurement reaches.
 fn position_sigma_m(accel: &PartErrors, read_s: &[f64], each_known: bool) -> Vec<f64> {
-    let terms: Vec<(f64, f64)> = flicker_terms(accel.bias_instability_si, accel.bias_correlation_s)
-        .into_iter()
-        .filter(|&(sigma, _)| sigma > 0.0)
-        .collect();
+    let terms = Wander::of(accel).terms;
     let n = terms.len();
     // The terms' exact discretisation: x ← a·x + w, Var w = σ²(1 − a²).
     let a = DVector::from_iterator(n, terms.iter().map(|&(_, tau)| (-STEP_S / tau).exp()));
@@ -263,6 +260,9 @@ pub fn tilt_rms_rad(
         }
     }
     let velocity_every = (aids.velocity_every_s / TILT_STEP_S).round().max(1.0) as u64;
+    let r_rate = aids
+        .zero_rate_sigma_rad_s
+        .map(|sigma| DMatrix::<f64>::identity(3, 3) * sigma * sigma);
 
     let duration_s = scenario.duration_s();
     let (mut sum, mut count) = (0.0, 0u64);
@@ -306,10 +306,10 @@ pub fn tilt_rms_rad(
         // Where the board does not turn, the gyros read their bias: the filter's zero-rate
         // updates use that on a car's straights too (its rest detector sees no rotation and a
         // constant specific force).
-        if let Some(sigma) = aids.zero_rate_sigma_rad_s
+        if let Some(r_rate) = &r_rate
             && kin.body_rate_rad_s.norm() < NOT_TURNING_RAD_S
         {
-            measure(&mut p, &h_rate, &(DMatrix::identity(3, 3) * sigma * sigma));
+            measure(&mut p, &h_rate, r_rate);
         }
         if t_s >= from_s {
             sum += (p[(ATT, ATT)] + p[(ATT + 1, ATT + 1)]).max(0.0);

@@ -301,6 +301,15 @@ fn verdict(ok: bool) -> &'static str {
     if ok { "meets" } else { "MISSES" }
 }
 
+/// [`verdict`], unless the target lies below what no estimator reaches (see [`floor`]).
+fn verdict_above_floor(ok: bool, target: f64, floor: f64) -> &'static str {
+    if target < floor {
+        "out of reach: below the floor"
+    } else {
+        verdict(ok)
+    }
+}
+
 /// The `accuracy` command.
 pub fn report(
     seeds: u64,
@@ -523,12 +532,8 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         let cells: Vec<String> = (0..2)
             .map(|k| {
                 let p95 = drive::percentile(at(k), 95.0);
-                let floor_m = floor_sigma[k] * per_sigma;
-                let judged = if targets[k] < floor_m {
-                    "out of reach: below the floor".to_string()
-                } else {
-                    verdict(p95 <= targets[k]).to_string()
-                };
+                let judged =
+                    verdict_above_floor(p95 <= targets[k], targets[k], floor_sigma[k] * per_sigma);
                 format!(
                     "after {:.0} s {p95:.1} m [{:.1}] (≤ {} m: {judged})",
                     drive::OUTAGE_READ_S[k].round(),
@@ -615,10 +620,8 @@ fn target_line(
     target: f64,
     floor: Option<f64>,
 ) -> std::io::Result<()> {
-    let judged = match floor {
-        Some(f) if target < f => "out of reach: below the floor",
-        _ => verdict(median(v[1].clone()) <= target),
-    };
+    let met = median(v[1].clone()) <= target;
+    let judged = floor.map_or(verdict(met), |f| verdict_above_floor(met, target, f));
     outln!(
         "  {name:<40} {:>7.3} [{:>7.3}] {unit:<3} {:>8.3} {unit:<3} {seed:<9} ≤ {target} {unit}: {judged}",
         median(v[1].clone()),
