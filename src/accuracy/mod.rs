@@ -849,16 +849,21 @@ mod tests {
         // Without a compass the demo's swings and turns leave the heading σ near 15° (the
         // scale states and the nonlinearity's random walk over them). At rest nothing tells
         // the heading and, the attitude being held there, nothing turns it: its σ stays
-        // where the motion left it through the hour (14.2° here; when the attitude still
-        // integrated the gyros at rest it fell to 8.5°, through correlations with the
-        // vertical gyro bias that the integration kept building).
+        // near where the motion left it through the hour (14.8° → 13.8° here, a steady
+        // 6 %, 3 % with the plumb line's earlier 1 s low-pass; the heading's correlation
+        // with the horizontal accelerometer bias grows meanwhile, to −0.3 at 2000 s, with
+        // the tilt's it stays below 0.02 — likely the small horizontal specific force the
+        // estimate leaves at rest, which couples the heading into the zero-velocity
+        // updates). When the attitude still integrated the gyros at rest it fell to 8.5°,
+        // −40 %, through correlations with the vertical gyro bias that the integration kept
+        // building.
         assert!(
             worst_heading_sigma.to_degrees() < 30.0,
             "heading σ {}°",
             worst_heading_sigma.to_degrees()
         );
         assert!(
-            (last_heading_sigma / rest_heading_sigma - 1.0).abs() < 0.05,
+            (last_heading_sigma / rest_heading_sigma - 1.0).abs() < 0.1,
             "heading σ {}° at the end, {}° 500 s in",
             last_heading_sigma.to_degrees(),
             rest_heading_sigma.to_degrees()

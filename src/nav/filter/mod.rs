@@ -1518,7 +1518,7 @@ impl Filter {
         // rejects the window.
         let tau = gs.time_constant_s;
         let sigma2 =
-            self.noise.accel_m_s2_rt_hz.powi(2) / (2.0 * tau) + gs.motion_sigma_m_s2.powi(2);
+            self.noise.accel_m_s2_rt_hz.powi(2) / (2.0 * tau) + gs.motion_sigma_m_s2().powi(2);
         // One low-pass value carries 2τ of data; updating with it every epoch would count the
         // same data 2τ/epoch times. Spreading its information over those epochs (R times
         // 2τ/epoch) keeps the filter's confidence what one independent measurement per 2τ

@@ -41,19 +41,23 @@ impl NoiseSource {
 pub struct GravitySettings {
     /// The plumb line is the specific force low-passed in the world frame with this time
     /// constant, s. A board that is carried, swung or driven accelerates back and forth, but
-    /// its velocity stays bounded, so the mean of its acceleration over a stretch is the change
-    /// of velocity divided by the stretch: it falls as the stretch grows while the gyros'
-    /// drift over it stays small. 1 s (chosen: the shortest stretch over which a hand's
-    /// back-and-forth largely cancels — its motions last a second or less; VQF uses 3 s for the
-    /// same low-pass, Laidig & Seel 2023, §3.1; here the Kalman gain adds its own averaging on
-    /// top, so the low-pass can be shorter and follow the gyros' error bursts sooner).
+    /// its velocity stays bounded: a first-order low-pass of the acceleration is exactly the
+    /// velocity's deviation from its own low-passed value divided by τ, so what motion leaves
+    /// in the plumb line falls as 1/τ, while the gyros' error inside the window — which the
+    /// filter's corrections turn out of the past samples only as far as it knows it — grows
+    /// with τ. 1.5 s (chosen between the two: a hand's back-and-forth, whose motions last a
+    /// second or less, cancels over a couple of them; measured, the seed's board is flat from
+    /// 0.5 to 1.5 s — circle70 0.956°/0.938°/0.974° at 0.5/0.7/1.5 s — and the consumer IMU
+    /// of BROAD gains to 1.5–2 s — mean inclination 0.67° at 1 s, 0.64° at 1.5 and 2 s,
+    /// 0.65° at 3 s; VQF uses 3 s for the same low-pass, Laidig & Seel 2023, §3.1, where
+    /// here the Kalman gain adds its own averaging on top).
     pub time_constant_s: f64,
-    /// 1 σ per axis of the low-passed acceleration the board may have without showing it,
-    /// m/s²: the velocity change a hand makes over a time constant divided by it. 0.5 m/s²
-    /// (chosen: a hand moving a board changes its speed by ~1 m/s and back within the 3 s;
-    /// a car braking at 2–3 m/s² exceeds it, which is what the down-weighting and the gate
-    /// below are for).
-    pub motion_sigma_m_s2: f64,
+    /// 1 σ per axis of the velocity's deviation from its low-passed value that a board may
+    /// have without showing it, m/s: the low-passed acceleration it leaves in the plumb line
+    /// is this over τ ([`GravitySettings::motion_sigma_m_s2`]). 0.5 m/s (chosen: a hand moving
+    /// a board speeds it up to ~1 m/s and back; a car braking at 2–3 m/s² exceeds it, which is
+    /// what the gate below is for).
+    pub motion_velocity_sigma_m_s: f64,
     /// Above this | |f̄| − g | of the low-passed specific force, it is rejected as
     /// accelerated, fraction of g: 0.3 g — a second-long mean acceleration of 3 m/s² is a
     /// vehicle or a throw, not a hand, and would tilt the apparent vertical by up to 17°.
@@ -61,11 +65,19 @@ pub struct GravitySettings {
     pub reject_fraction: f64,
 }
 
+impl GravitySettings {
+    /// 1 σ per axis of the low-passed acceleration a moving board hides in the plumb line,
+    /// m/s²: the velocity's deviation over the time constant (see the fields).
+    pub fn motion_sigma_m_s2(&self) -> f64 {
+        self.motion_velocity_sigma_m_s / self.time_constant_s
+    }
+}
+
 impl Default for GravitySettings {
     fn default() -> Self {
         Self {
-            time_constant_s: 1.0,
-            motion_sigma_m_s2: 0.5,
+            time_constant_s: 1.5,
+            motion_velocity_sigma_m_s: 0.5,
             reject_fraction: 0.3,
         }
     }
