@@ -107,6 +107,9 @@ pub struct SensorBias {
     /// read (I + E)·ω): row i is gyro i's sensitive axis times its sensitivity, less its
     /// nominal axis. The nonlinearity is not in it.
     pub gyro_scale_error: nalgebra::Matrix3<f64>,
+    /// The accelerometers' true scale and cross-axis error A, the same way (they read
+    /// (I + A)·f).
+    pub accel_scale_error: nalgebra::Matrix3<f64>,
 }
 
 /// The Cockpit's buttons (seed §5.3.1), from a key press or a scenario's schedule.

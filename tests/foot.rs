@@ -2,9 +2,8 @@
 //! (108.8 m round a rectangle, one side jogged) on its consumer IMU, over a few seeds, holding
 //! the bars the `accuracy` report measures over 20 (README, "Foot-mounted"): with the board
 //! calibrated, the final error stays within 0.3 % of the distance walked; on the datasheet's
-//! board it misses (0.45 %: the part's sensitivity and cross-axis tolerances turn the heading
-//! in every turn) and is held at today's level, and the stance updates must beat the filter
-//! without them many times over.
+//! board it misses (0.33 %: the part's sensitivity and cross-axis tolerances turn the heading
+//! in every turn) and is held at today's level, with the stance updates and without them.
 
 use lowcost_ins::accuracy::walk;
 use std::sync::Arc;
@@ -46,21 +45,18 @@ fn a_unit_calibrated_by_the_calibrate_fits_closes_its_loop_within_three_per_mill
 }
 
 #[test]
-fn the_stance_updates_bound_the_datasheet_boards_walk() {
+fn the_datasheet_boards_walk_stays_bounded_with_and_without_the_stance_updates() {
     let board = walk::board().unwrap();
     let with = percent(&walk::over_seeds(&board, &SEEDS, true).unwrap());
     let without = percent(&walk::over_seeds(&board, &SEEDS, false).unwrap());
     let (w, wo) = (worst(&with), worst(&without));
-    assert!(w <= 0.7, "with stance updates {w:.2} % (today ≤ 0.5 %)");
-    // Without them the rest detector's updates, late in each stance, still catch some
-    // strides (and since the gyros' scale states, some units close their loop within 1 %):
-    // the median unit, not the best, is what a user of the mode would see.
-    let mut sorted = without.clone();
-    sorted.sort_by(f64::total_cmp);
-    let median_without = sorted[sorted.len() / 2];
+    assert!(w <= 0.5, "with stance updates {w:.2} % (today ≤ 0.4 %)");
+    // Without them only the rest detector's updates, late in each stance, hold the strides.
+    // Before the accelerometers' scale and cross-axis states they left 4–5 %; with them the
+    // late updates learn what each stride's acceleration leaves as well as the stance
+    // updates do (20 seeds: 0.335 % against 0.331 %), so this holds both at today's level.
     assert!(
-        median_without > 2.0 * w,
-        "without them {:.2} %–{wo:.2} % (median {median_without:.2} %), with {w:.2} %",
-        sorted[0]
+        wo <= 0.5,
+        "without stance updates {wo:.2} % (today ≤ 0.4 %)"
     );
 }

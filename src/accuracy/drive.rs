@@ -15,7 +15,7 @@
 
 use crate::board::BoardDescription;
 use crate::nav::filter::FilterSettings;
-use crate::nav::filter::eskf::{POS, VEL};
+use crate::nav::filter::eskf::{POS, SA, VEL};
 use crate::nav::{Fed, ModeId};
 use crate::sample::{Command, SourceItem};
 use crate::source::Source;
@@ -63,6 +63,10 @@ pub struct DriveResult {
     pub gyro_scale_sigmas: [f64; 3],
     pub gyro_scale_error: [f64; 3],
     pub gyro_scale_truth: [f64; 3],
+    /// The same for the accelerometers' sensitivity errors (A's diagonal).
+    pub accel_scale_sigmas: [f64; 3],
+    pub accel_scale_error: [f64; 3],
+    pub accel_scale_truth: [f64; 3],
 }
 
 /// The drive over one seed, with or without the outage and the non-holonomic constraint.
@@ -93,6 +97,9 @@ pub fn run(
         gyro_scale_sigmas: [f64::NAN; 3],
         gyro_scale_error: [f64::NAN; 3],
         gyro_scale_truth: [f64::NAN; 3],
+        accel_scale_sigmas: [f64::NAN; 3],
+        accel_scale_error: [f64::NAN; 3],
+        accel_scale_truth: [f64::NAN; 3],
     };
     let mut events = Vec::new();
     let mut t_init = None;
@@ -140,6 +147,16 @@ pub fn run(
                         out.gyro_scale_error[k] = err;
                         out.gyro_scale_truth[k] = truth_k;
                         out.gyro_scale_sigmas[k] = err.abs() / sigma.gyro_scale_error_body[(k, k)];
+                    }
+                    let f = nav.filter().expect("the filter runs");
+                    let (estimate, cov) = (f.accel_scale_error(), f.covariance());
+                    for k in 0..3 {
+                        let truth_k = b.accel_scale_error[(k, k)];
+                        let err = estimate[(k, k)] - truth_k;
+                        let i = SA + 4 * k;
+                        out.accel_scale_error[k] = err;
+                        out.accel_scale_truth[k] = truth_k;
+                        out.accel_scale_sigmas[k] = err.abs() / cov[(i, i)].sqrt();
                     }
                 }
                 if outage && outage_next < 2 && t >= OUTAGE_S.0 + OUTAGE_READ_S[outage_next] {

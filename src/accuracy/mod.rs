@@ -498,6 +498,17 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
             ["consistent", "cautious", "OVER-CONFIDENT"]
         )
     )?;
+    let (within, axes, lo, hi) = within_two_sigma(runs.iter().map(|r| &r.accel_scale_sigmas));
+    outln!(
+        "  the accelerometers' sensitivity errors at the end (A's diagonal, without --nhc): error RMS {:.2} % of the units' {:.2} %; within 2σ {within} of {axes} ({lo}–{hi} expected): {}",
+        rms(|r| r.accel_scale_error),
+        rms(|r| r.accel_scale_truth),
+        binomial_verdict(
+            within,
+            (lo, hi),
+            ["consistent", "cautious", "OVER-CONFIDENT"]
+        )
+    )?;
     outln!(
         "\nGPS outage {:.0}–{:.0} s, horizontal error into it, 95th percentile [worst] over the seeds",
         drive::OUTAGE_S.0,

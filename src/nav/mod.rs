@@ -205,7 +205,12 @@ impl Navigator {
                 settings.levelling,
                 settings.feedback_at_start,
             ),
-            filter: settings.filter.map(Filter::new),
+            filter: settings.filter.map(|f| {
+                Filter::new(FilterSettings {
+                    level_null: settings.level_null,
+                    ..f
+                })
+            }),
             cockpit: settings.cockpit,
             initialized: false,
             filter_events: Vec::new(),

@@ -1,4 +1,4 @@
-//! The error-state Kalman filter's maths, pure: the 27 error states, their covariance, the
+//! The error-state Kalman filter's maths, pure: the 36 error states, their covariance, the
 //! linearised error dynamics, and the measurement update in Joseph form.
 //!
 //! Follows the indirect (error-state) formulation of the strapdown INS literature — J. Solà,
@@ -12,9 +12,9 @@
 //!
 //! Error dynamics (f̂ the bias-corrected specific force, C = world_from_body):
 //! ```text
-//! δθ' = −C (δb_g + δb_gf) − C δE ω̂ − C n_g     δv' = −[C f̂]× δθ − C δb_a − C n_a
+//! δθ' = −C (δb_g + δb_gf) − C δE ω̂ − C n_g     δv' = −[C f̂]× δθ − C δb_a − C δA f̂ − C n_a
 //! δp' = δv        δb_g' = −δb_g/τ_g + n_bg     δb_gf' = −δb_gf/τ_gf + n_bgf
-//! δb_a' = −δb_a/τ_a + n_ba                     δE' = 0
+//! δb_a' = −δb_a/τ_a + n_ba                     δE' = 0        δA' = 0
 //! ```
 //! The biases are first-order Gauss–Markov processes: a bias instability σ over a correlation
 //! time τ is a driving noise of 2σ²/τ (Groves §14.2.6), which keeps the bias estimate able to
@@ -34,11 +34,19 @@
 //! is coherent — 2 % of 50 °/s is 1 °/s for as long as the turn lasts — which the velocity
 //! updates (zero velocity, GPS) see and the states then learn, where a noise model can only
 //! cover it with a worst case (the plumb line and the compass leave them alone: `nav::filter`).
+//!
+//! A is the same for the accelerometers: the specific force is (I − A)·(reading − b). Its
+//! off-diagonal terms matter where the board accelerates hard along one axis again and again:
+//! a foot's swing (±30 m/s² forward, 1.4 m per stride) tilted by the ICM-42688's ±0.57° into
+//! the vertical leaves ~1 cm of height per stride, every stride the same way — a drift with
+//! the distance walked that no random walk in the covariance stands for (the foot walk's
+//! position NEES was 40 with A as a noise; with the accelerometers' misalignment switched off
+//! in the simulator it was 0.4). The zero-velocity updates of each stance see it.
 
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// Number of error states.
-pub const N: usize = 27;
+pub const N: usize = 36;
 /// Attitude error (world frame: tilt about east, tilt about north, heading about up), rad.
 pub const ATT: usize = 0;
 /// Velocity error (world ENU), m/s.
@@ -55,6 +63,12 @@ pub const SG: usize = 15;
 /// The gyro bias's fast part (body frame), rad/s: the short end of the flicker that the slow
 /// part [`BG`] cannot follow; the rate sees their sum.
 pub const BGF: usize = 24;
+/// Accelerometer scale and cross-axis error A (body frame, dimensionless), row by row:
+/// `SA + 3·i + j` is how much of the specific force along axis j the accelerometer on axis i
+/// reads — the accelerometers' counterpart of [`SG`]: the specific force is
+/// (I − A)·(reading − bias), measured from the specific force at a level Null where there was
+/// one (`Filter`: the Null's offsets already hold what A read there).
+pub const SA: usize = 27;
 
 pub type Cov = SMatrix<f64, N, N>;
 pub type ErrorVector = SVector<f64, N>;
@@ -96,6 +110,10 @@ pub struct Interval {
     /// attitude error a unit error of E's row i leaves, per column j. Summed sample by sample:
     /// a foot's swing turns 20° within one 20 ms interval.
     pub turn_by_axis_world_rad: [Matrix3<f64>; 3],
+    /// The same for the accelerometers' error A: entry i is Σ C·eᵢ·(f·dt)ᵀ over the samples
+    /// (f the corrected body specific force), m/s — the world velocity error a unit error of
+    /// A's row i leaves, per column j.
+    pub dv_by_axis_world_m_s: [Matrix3<f64>; 3],
     pub dt_s: f64,
     /// The part of `dt_s` in which the attitude integrated the gyros: at rest the filter holds
     /// it instead (`Filter::process`), and the gyros' noise and bias then leave no error in it.
@@ -112,17 +130,20 @@ impl Interval {
         dt_s: f64,
     ) -> Self {
         let c = world_from_body.to_rotation_matrix().into_inner();
+        let force_body = c.transpose() * specific_force_world_m_s2;
         Self {
             world_from_body,
             specific_force_world_m_s2,
             turn_by_axis_world_rad: turn_by_axis(&c, &(rate_body_rad_s * dt_s)),
+            dv_by_axis_world_m_s: turn_by_axis(&c, &(force_body * dt_s)),
             dt_s,
             attitude_dt_s: dt_s,
         }
     }
 }
 
-/// One sample's share of [`Interval::turn_by_axis_world_rad`]: C·eᵢ·Δθᵀ for each row i.
+/// One sample's share of [`Interval::turn_by_axis_world_rad`] (C·eᵢ·Δθᵀ for each row i), and
+/// with the velocity change Δv = f·dt in place of Δθ of [`Interval::dv_by_axis_world_m_s`].
 pub fn turn_by_axis(c: &Matrix3<f64>, turn_body_rad: &Vector3<f64>) -> [Matrix3<f64>; 3] {
     [0, 1, 2].map(|i| c.column(i) * turn_body_rad.transpose())
 }
@@ -141,12 +162,14 @@ pub fn transition(iv: &Interval, noise: &ProcessNoise) -> Cov {
 }
 
 /// Φ − I of one interval as its non-zero 3×3 blocks, in the order of [`TRANSITION_BLOCKS`].
-pub fn transition_blocks(iv: &Interval, noise: &ProcessNoise) -> [Matrix3<f64>; 11] {
+pub fn transition_blocks(iv: &Interval, noise: &ProcessNoise) -> [Matrix3<f64>; 14] {
     let c = iv.world_from_body.to_rotation_matrix().into_inner();
     let dt = iv.dt_s;
     let decay = |tau: f64| Matrix3::identity() * ((-dt / tau).exp() - 1.0);
     // δθ' = −C δE ω̂: the attitude error of row i of δE is −Σ C eᵢ (ω dt)ᵀ over the interval.
     let [e0, e1, e2] = iv.turn_by_axis_world_rad;
+    // δv' = −C δA f̂ the same way, row by row of δA.
+    let [a0, a1, a2] = iv.dv_by_axis_world_m_s;
     let dt_att = iv.attitude_dt_s;
     [
         -c * dt_att,
@@ -160,6 +183,9 @@ pub fn transition_blocks(iv: &Interval, noise: &ProcessNoise) -> [Matrix3<f64>; 
         decay(noise.gyro_bias_tau_s),
         decay(noise.accel_bias_tau_s),
         decay(noise.gyro_bias_fast_tau_s),
+        -a0,
+        -a1,
+        -a2,
     ]
 }
 
@@ -180,10 +206,10 @@ pub fn process_noise(iv: &Interval, noise: &ProcessNoise) -> SVector<f64, N> {
 }
 
 /// The 3×3 blocks (row, column) where Φ − I is non-zero (see [`transition_blocks`]): the
-/// attitude's from the gyro bias's two parts and the scale states, the velocity's from the
-/// attitude and the accelerometer bias, the position's from the velocity, and the biases'
-/// decay.
-const TRANSITION_BLOCKS: [(usize, usize); 11] = [
+/// attitude's from the gyro bias's two parts and the gyros' scale states, the velocity's from
+/// the attitude, the accelerometer bias and the accelerometers' scale states, the position's
+/// from the velocity, and the biases' decay.
+const TRANSITION_BLOCKS: [(usize, usize); 14] = [
     (ATT, BG),
     (ATT, BGF),
     (ATT, SG),
@@ -195,11 +221,14 @@ const TRANSITION_BLOCKS: [(usize, usize); 11] = [
     (BG, BG),
     (BA, BA),
     (BGF, BGF),
+    (VEL, SA),
+    (VEL, SA + 3),
+    (VEL, SA + 6),
 ];
 
 /// P ← Φ P Φᵀ + Q, as P + D P + (D P)ᵀ + D P Dᵀ with D = Φ − I, which is zero but for the
-/// eleven 3×3 blocks of [`TRANSITION_BLOCKS`]: each product takes only those (a tenth of the
-/// dense N × N products; checked against them in a test), and D is never built whole.
+/// fourteen 3×3 blocks of [`TRANSITION_BLOCKS`]: each product takes only those (a tenth of
+/// the dense N × N products; checked against them in a test), and D is never built whole.
 pub fn propagate(p: &mut Cov, iv: &Interval, noise: &ProcessNoise) {
     let blocks = transition_blocks(iv, noise);
     // P Dᵀ: column block r sums P's column blocks c times D's block (r, c) transposed.
@@ -337,19 +366,54 @@ pub fn update_considering<const M: usize>(
 ) -> ErrorVector {
     let hp = h_times_p(h, p);
     // P Hᵀ = (H P)ᵀ, P being symmetric.
-    let pht = hp.transpose();
-    let mut k = pht * s_inv;
+    let mut k = hp.transpose() * s_inv;
     for &i in considered {
         k.row_mut(i).fill(0.0);
     }
-    // (I − KH) P (I − KH)ᵀ + K R Kᵀ evaluated through the rank-M structure of KH: X = P − K(HP),
-    // then X (I − KH)ᵀ = X − (XHᵀ)Kᵀ with XHᵀ = PHᵀ − K(HPHᵀ) — the same expression, three
-    // N × M × N products instead of two dense N × N × N ones.
-    let hpht = times_ht(&hp, h);
-    let x = *p - k * hp;
-    let xht = pht - k * hpht;
-    *p = x - (xht - k * r) * k.transpose();
-    symmetrise(p);
+    // (I − KH) P (I − KH)ᵀ + K R Kᵀ = P − A − Aᵀ + K S Kᵀ with A = K (H P) and S = H P Hᵀ + R,
+    // for any gain K. A has rows only where K has (a consider update zeroes half of them —
+    // the plumb line and the compass leave the 18 scale states alone) and K S Kᵀ only that
+    // block: each product runs over K's non-zero rows alone, a fraction of the dense form's
+    // three N × M × N products (checked equal to it in a test).
+    let mut rows = [0usize; N];
+    let mut n_rows = 0;
+    for i in 0..N {
+        if k.row(i).iter().any(|&v| v != 0.0) {
+            rows[n_rows] = i;
+            n_rows += 1;
+        }
+    }
+    let rows = &rows[..n_rows];
+    let s = times_ht(&hp, h) + r;
+    let ks = k * s;
+    let mut a = Cov::zeros();
+    for &i in rows {
+        for j in 0..N {
+            let mut sum = 0.0;
+            for m in 0..M {
+                sum += k[(i, m)] * hp[(m, j)];
+            }
+            a[(i, j)] = sum;
+        }
+    }
+    // K S Kᵀ is symmetric: its lower triangle alone (rows are in ascending order).
+    let mut kskt = Cov::zeros();
+    for (n, &i) in rows.iter().enumerate() {
+        for &j in &rows[..=n] {
+            let mut sum = 0.0;
+            for m in 0..M {
+                sum += ks[(i, m)] * k[(j, m)];
+            }
+            kskt[(i, j)] = sum;
+        }
+    }
+    for j in 0..N {
+        for i in j..N {
+            let v = p[(i, j)] - a[(i, j)] - a[(j, i)] + kskt[(i, j)];
+            p[(i, j)] = v;
+            p[(j, i)] = v;
+        }
+    }
     k * y
 }
 
@@ -401,6 +465,17 @@ mod tests {
         let mut p = p0;
         update(&mut p, &h, &r, &y, &s_inv);
         let k = p0 * h.transpose() * s_inv;
+        let ikh = Cov::identity() - k * h;
+        let dense = ikh * p0 * ikh.transpose() + k * r * k.transpose();
+        assert!((p - dense).norm() < 1e-12 * dense.norm());
+        // And for a consider update's gain (rows zeroed), which the rows-only products skip.
+        let considered = [SA, SA + 4, BG + 1, ATT + 2];
+        let mut p = p0;
+        update_considering(&mut p, &h, &r, &y, &s_inv, &considered);
+        let mut k = k;
+        for &i in &considered {
+            k.row_mut(i).fill(0.0);
+        }
         let ikh = Cov::identity() - k * h;
         let dense = ikh * p0 * ikh.transpose() + k * r * k.transpose();
         assert!((p - dense).norm() < 1e-12 * dense.norm());
@@ -483,11 +558,12 @@ mod tests {
                     bg: Vector3<f64>,
                     bgf: Vector3<f64>,
                     ba: Vector3<f64>,
-                    e: Matrix3<f64>| {
+                    e: Matrix3<f64>,
+                    acc_err: Matrix3<f64>| {
             let q1 = q * UnitQuaternion::from_scaled_axis(
                 (Matrix3::identity() - e) * (w_body - bg - bgf) * dt,
             );
-            let a = q * (f_body - ba) + g;
+            let a = q * ((Matrix3::identity() - acc_err) * (f_body - ba)) + g;
             (q1, v + a * dt, p + v * dt)
         };
         let iv = Interval::steady(q, q * f_body, w_body, dt);
@@ -503,6 +579,7 @@ mod tests {
             let dbgf = Vector3::new(dx[BGF], dx[BGF + 1], dx[BGF + 2]);
             let dba = Vector3::new(dx[BA], dx[BA + 1], dx[BA + 2]);
             let de = Matrix3::from_row_slice(&dx.as_slice()[SG..SG + 9]);
+            let da = Matrix3::from_row_slice(&dx.as_slice()[SA..SA + 9]);
             let (qe, ve, pe) = step(
                 q,
                 Vector3::zeros(),
@@ -511,10 +588,11 @@ mod tests {
                 Vector3::zeros(),
                 Vector3::zeros(),
                 Matrix3::zeros(),
+                Matrix3::zeros(),
             );
             // The truth: the estimate perturbed by δx; its biases are the estimate's plus δb.
             let qt0 = UnitQuaternion::from_scaled_axis(att) * q;
-            let (qt, vt, pt) = step(qt0, dv, dp, dbg, dbgf, dba, de);
+            let (qt, vt, pt) = step(qt0, dv, dp, dbg, dbgf, dba, de, da);
             let att_err = (qt * qe.inverse()).scaled_axis();
             let mut err = ErrorVector::zeros();
             err.fixed_rows_mut::<3>(ATT).copy_from(&att_err);
@@ -530,6 +608,8 @@ mod tests {
             // The scale and cross-axis errors are constants.
             err.fixed_rows_mut::<9>(SG)
                 .copy_from(&dx.fixed_rows::<9>(SG));
+            err.fixed_rows_mut::<9>(SA)
+                .copy_from(&dx.fixed_rows::<9>(SA));
             let predicted = phi.column(k) * eps;
             assert!(
                 (err - predicted).norm() < 1e-3 * eps,

@@ -32,7 +32,7 @@ use crate::nav::strapdown::{self, Translation};
 use crate::sample::GpsFix;
 use crate::sample::SiSample;
 use aid::{AID_KINDS, AidKind, AidRecord, AidStatus, CHI2_GATE_999};
-use eskf::{ATT, BA, BG, BGF, Cov, ErrorVector, Interval, N, POS, ProcessNoise, SG, VEL, skew};
+use eskf::{ATT, BA, BG, BGF, Cov, ErrorVector, Interval, N, POS, ProcessNoise, SA, SG, VEL, skew};
 use hold::AttitudeHold;
 use mag::{MagCheck, MagReference};
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
@@ -142,6 +142,9 @@ struct Epoch {
     /// The same turn resolved for the scale and cross-axis states, sample by sample
     /// ([`Interval::turn_by_axis_world_rad`]).
     turn_by_axis_world_rad: [Matrix3<f64>; 3],
+    /// The velocity change resolved for the accelerometers' scale and cross-axis states
+    /// ([`Interval::dv_by_axis_world_m_s`]).
+    dv_by_axis_world_m_s: [Matrix3<f64>; 3],
     /// Time in which the attitude integrated the gyros (not held at rest), s.
     attitude_dt_s: f64,
     mag_world: Vector3<f64>,
@@ -224,6 +227,16 @@ pub struct Filter {
     /// The gyros' scale and cross-axis error E (see `eskf`): the rate is (I − E)(reading − b).
     gyro_error: Matrix3<f64>,
     accel_bias: Vector3<f64>,
+    /// The accelerometers' scale and cross-axis error A (see `eskf`): the specific force is
+    /// (reading − b) − A·(reading − b − f₀), f₀ the origin below.
+    accel_error: Matrix3<f64>,
+    /// The specific force A is measured from, body frame, m/s²: zero, or after a level Null
+    /// (`FilterSettings::level_null`) the Null's own — its offsets took up what the
+    /// accelerometers read there, A's share included, so A acts on the change since:
+    /// f = r − b − A·(r − b − f₀). Taken as a bias instead, that share would have decayed with
+    /// the bias's Gauss–Markov time while the offset it stands for stays, and A's sensitivity
+    /// terms were then "learnt" from it (the foot walk's vertical sensitivity 20σ off).
+    accel_error_origin_body: Vector3<f64>,
     /// The attitude held at rest (`hold`).
     hold: AttitudeHold,
     p: Cov,
@@ -237,6 +250,8 @@ pub struct Filter {
     rest: RestDetector,
     /// A slow turn the rest detector's per-sample test misses.
     turn_window: TurnWindow,
+    /// The last sample was at rest (a rest's end is where a vehicle's start hides).
+    was_still: bool,
     /// The foot's stance detector, where the board is foot-mounted (`--stance on`).
     stance: Option<StanceDetector>,
     mag_ref: Option<MagReference>,
@@ -326,8 +341,9 @@ const GYRO_BIAS_PARTS: [usize; 2] = [BG, BGF];
 /// learnt from every update, the mean inclination went from 0.67° to 1.51° (trial 31: E's y
 /// sensitivity 3.4 % and a z-from-x term of −2.7 % after two minutes of handling). E learns
 /// from the velocity aids — zero velocity, GPS, the non-holonomic constraint — whose errors
-/// are white at the epoch's scale.
-const SCALE_STATES: [usize; 9] = [
+/// are white at the epoch's scale. The accelerometers' A the same way: the plumb line's
+/// hidden acceleration is exactly the error that would teach it a false scale.
+const SCALE_STATES: [usize; 18] = [
     SG,
     SG + 1,
     SG + 2,
@@ -337,6 +353,15 @@ const SCALE_STATES: [usize; 9] = [
     SG + 6,
     SG + 7,
     SG + 8,
+    SA,
+    SA + 1,
+    SA + 2,
+    SA + 3,
+    SA + 4,
+    SA + 5,
+    SA + 6,
+    SA + 7,
+    SA + 8,
 ];
 
 /// What the plumb line's horizontal part may show beyond the tilt's 3σ in a GPS run, m/s²:
@@ -363,6 +388,8 @@ impl Filter {
             gyro_bias_fast: Vector3::zeros(),
             gyro_error: Matrix3::zeros(),
             accel_bias: Vector3::zeros(),
+            accel_error: Matrix3::zeros(),
+            accel_error_origin_body: Vector3::zeros(),
             hold: AttitudeHold::default(),
             p: Cov::identity(),
             previous: None,
@@ -371,6 +398,7 @@ impl Filter {
             heading_known: false,
             rest: RestDetector::new(RestSettings::from_noise(0.0, 0.0)),
             turn_window: TurnWindow::default(),
+            was_still: false,
             stance: settings.stance.map(StanceDetector::new),
             mag_ref: None,
             window_accel: Spread::default(),
@@ -409,6 +437,11 @@ impl Filter {
 
     pub fn covariance(&self) -> &Cov {
         &self.p
+    }
+
+    /// The accelerometers' scale and cross-axis error A the filter corrects (see `eskf`).
+    pub fn accel_scale_error(&self) -> Matrix3<f64> {
+        self.accel_error
     }
 
     /// A Null started: the rest window starts again (and fills while the Null runs, also
@@ -509,6 +542,7 @@ impl Filter {
         self.gyro_bias_fast = Vector3::zeros();
         self.gyro_error = Matrix3::zeros();
         self.accel_bias = Vector3::zeros();
+        self.accel_error = Matrix3::zeros();
         self.hold.clear();
         self.previous = None;
 
@@ -540,14 +574,25 @@ impl Filter {
         set(BA, [s.initial_accel_bias_m_s2; 3]);
         for i in 0..3 {
             for j in 0..3 {
-                let sigma = if i == j {
-                    s.gyro_sensitivity_sigma[i]
+                let (gyro, accel) = if i == j {
+                    (s.gyro_sensitivity_sigma[i], s.accel_sensitivity_sigma[i])
                 } else {
-                    s.gyro_cross_axis_sigma_rad[i]
+                    (
+                        s.gyro_cross_axis_sigma_rad[i],
+                        s.accel_cross_axis_sigma_rad[i],
+                    )
                 };
-                p[(SG + 3 * i + j, SG + 3 * i + j)] = sigma * sigma;
+                p[(SG + 3 * i + j, SG + 3 * i + j)] = gyro * gyro;
+                p[(SA + 3 * i + j, SA + 3 * i + j)] = accel * accel;
             }
         }
+        // A level Null's offsets hold what A read at the Null's attitude: A then acts on the
+        // specific force's change since (see the field).
+        self.accel_error_origin_body = if self.settings.level_null && null_means.is_some() {
+            f_mean
+        } else {
+            Vector3::zeros()
+        };
         self.p = p;
         self.epoch = Epoch::start();
         // The rest window's mean is as good a plumb line as a full low-pass.
@@ -657,7 +702,8 @@ impl Filter {
 
         let rate = (Matrix3::identity() - self.gyro_error)
             * (imu.gyro_body_rad_s - self.gyro_bias_total());
-        let force = imu.accel_body_m_s2 - self.accel_bias;
+        let unbiased = imu.accel_body_m_s2 - self.accel_bias;
+        let force = unbiased - self.accel_error * (unbiased - self.accel_error_origin_body);
         let Some((rate0, accel0, t0)) = self.previous else {
             let accel = strapdown::accel_world_m_s2(&self.world_from_body, &force);
             self.previous = Some((rate, accel, imu.t_s));
@@ -681,6 +727,22 @@ impl Filter {
         // trials 0.02° better); circle70 0.983° → 1.013°, swing70 0.667° → 0.676° (with the
         // slow-turn window below: 0.950°, 0.653°).
         let still = self.rest.update(imu.t_s, rate.norm(), &force);
+        // A vehicle pulls away smoothly: its acceleration grows from zero, below the
+        // detector's thresholds for the first tenths of a second, in which the zero-velocity
+        // updates held a speed it already had (the drive: 0.02 m/s against a σ of 0.004 m/s
+        // 0.2 s into a start, a velocity NEES of 24). When a rest ends in a run with GPS (the
+        // runs of a vehicle, as for the plumb line), the velocity's σ is given what a board
+        // reaches at the threshold acceleration over the detector's hold time. Not for a
+        // board without GPS: a foot lifts at once, and the inflation cost the foot walk
+        // 0.33 % → 0.38 % (without `--stance` 0.34 % → 3.9 %).
+        if self.was_still && !still && self.gps.position_set {
+            let rs = self.rest.settings();
+            let v_m_s = rs.max_accel_deviation_m_s2 * rs.min_still_s;
+            for k in 0..3 {
+                self.p[(VEL + k, VEL + k)] += v_m_s * v_m_s;
+            }
+        }
+        self.was_still = still;
         // A slow turn below the detector's threshold is no rest for the gyros (`TurnWindow`):
         // neither held nor taken for their bias. Only a still sample needs the test (a moving
         // one is neither held nor in a resting epoch), but every sample fills the window.
@@ -722,6 +784,12 @@ impl Filter {
             .iter_mut()
             .zip(eskf::turn_by_axis(&c, &(rate * dt)))
         {
+            *sum += share;
+        }
+        for (sum, share) in e.dv_by_axis_world_m_s.iter_mut().zip(eskf::turn_by_axis(
+            &c,
+            &((force - self.accel_error_origin_body) * dt),
+        )) {
             *sum += share;
         }
         if let Some(m) = mag {
@@ -827,6 +895,7 @@ impl Filter {
             world_from_body: self.world_from_body,
             specific_force_world_m_s2: e.specific_force_world / n,
             turn_by_axis_world_rad: e.turn_by_axis_world_rad,
+            dv_by_axis_world_m_s: e.dv_by_axis_world_m_s,
             dt_s: e.dt_s,
             attitude_dt_s: e.attitude_dt_s.max(0.0),
         };
@@ -1009,6 +1078,7 @@ impl Filter {
         let d_gyro_error = Matrix3::from_row_slice(&dx.as_slice()[SG..SG + 9]);
         self.gyro_error += d_gyro_error;
         self.accel_bias += v(BA);
+        self.accel_error += Matrix3::from_row_slice(&dx.as_slice()[SA..SA + 9]);
         // The plumb line's past samples were resolved with the old attitude: turn them too.
         let turn = UnitQuaternion::from_scaled_axis(dtheta);
         self.plumb.force_world = turn * self.plumb.force_world;
@@ -1508,6 +1578,17 @@ impl Filter {
         h.fixed_view_mut::<3, 3>(0, ATT).copy_from(&skew(&up));
         h.fixed_view_mut::<3, 3>(0, BA)
             .copy_from(&self.plumb.world_from_body);
+        // The accelerometers' scale and cross-axis error reads in the plumb line as f̂ = f +
+        // δA·f̂ (a board tilted 70° puts 0.94 g across the x and y axes): in H so the
+        // innovation's variance holds it, considered so the plumb line teaches it nothing.
+        let force_body =
+            self.plumb.world_from_body.transpose() * f_world - self.accel_error_origin_body;
+        for (i, block) in eskf::turn_by_axis(&self.plumb.world_from_body, &force_body)
+            .iter()
+            .enumerate()
+        {
+            h.fixed_view_mut::<3, 3>(0, SA + 3 * i).copy_from(block);
+        }
         // The low-pass averages white noise over 2τ (a first-order low-pass's noise
         // bandwidth), plus the acceleration a moving board hides. The deviation itself is not
         // added: the mean of a vector that turned in the window (the attitude's own error
@@ -2117,7 +2198,14 @@ mod tests {
         // turn leaves a tilt error of 0.36°, which each rest's zero-velocity updates see; the
         // turns' rates tell that it was the x gyro's scale and not its bias.
         let (board, _) = crate::board::BoardDescription::builtin("icm42688").expect("built in");
-        let settings = FilterSettings::from_board(&board);
+        // The accelerometers here are ideal, and known to be: with their own scale and
+        // cross-axis states free, each rest's plumb line could be their misalignment as well
+        // as the tilt (0.21° left at the end), which is not what this test is about.
+        let settings = FilterSettings {
+            accel_sensitivity_sigma: Vector3::zeros(),
+            accel_cross_axis_sigma_rad: Vector3::zeros(),
+            ..FilterSettings::from_board(&board)
+        };
         let prior = settings.gyro_sensitivity_sigma.x;
         let (mut f, mut t) = aligned(&UnitQuaternion::identity(), settings);
         let sensitivity_error = 0.004;
@@ -2152,6 +2240,53 @@ mod tests {
         // The rate is corrected by it: the attitude ends within a tenth of a turn's error.
         let tilt_deg = f.solution().tilt_error_rad(&q).to_degrees();
         assert!(tilt_deg < 0.036, "tilt error {tilt_deg}°");
+    }
+
+    /// Strides of a level board along its y axis (1 s of a sine of acceleration, 1.59 m, then
+    /// 0.6 s still), with the z accelerometer reading 0.5 % of the forward specific force, as
+    /// a tilted sensitive axis does. Each stride's velocity is back to zero when it stops, so
+    /// no zero-velocity update sees the error — yet it lifts the height by 0.5 % of the
+    /// distance, every stride the same way. With the accelerometers' scale and cross-axis
+    /// states A that drift is in the covariance; with A as white noise it was not (the foot
+    /// walk's position NEES 40).
+    fn strides_with_a_tilted_z_accelerometer(settings: FilterSettings) -> (f64, f64) {
+        let level = UnitQuaternion::identity();
+        let (mut f, mut t) = aligned(&level, settings);
+        let mut ev = Vec::new();
+        let dt = 0.005;
+        let (peak_m_s2, stride_s, still_s) = (10.0, 1.0, 0.6);
+        for _ in 0..60 {
+            for k in 0..((stride_s + still_s) / dt) as usize {
+                let ts = k as f64 * dt;
+                let forward = if ts < stride_s {
+                    peak_m_s2 * (2.0 * std::f64::consts::PI * ts / stride_s).sin()
+                } else {
+                    0.0
+                };
+                t += dt;
+                let mut s = sample(t, &level, Vector3::zeros());
+                s.accel_body_m_s2.y += forward;
+                s.accel_body_m_s2.z += 0.005 * forward;
+                f.process(&s, &mut ev);
+            }
+        }
+        let sol = f.solution();
+        let sigma = sol.sigma.expect("initialised").position_world_m.z;
+        (sol.position_world_m.z, sigma)
+    }
+
+    #[test]
+    fn an_accelerometers_cross_axis_error_that_no_stance_sees_is_in_the_covariance() {
+        let (board, _) = crate::board::BoardDescription::builtin("icm42688").expect("built in");
+        let (height_m, sigma_m) =
+            strides_with_a_tilted_z_accelerometer(FilterSettings::from_board(&board));
+        // 95 m walked: the tilt lifts the height by ~0.48 m, which stays (nothing observes
+        // it) and which the filter's σ now covers.
+        assert!(height_m.abs() > 0.2, "height error {height_m} m");
+        assert!(
+            height_m.abs() < 3.0 * sigma_m,
+            "height error {height_m} m, σ {sigma_m} m"
+        );
     }
 
     #[test]

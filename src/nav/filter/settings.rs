@@ -5,7 +5,7 @@
 
 use super::eskf::ProcessNoise;
 use super::mag::MagSettings;
-use crate::board::{BoardDescription, CHANNELS, GYRO_CHANNELS, PartKind};
+use crate::board::{ACCEL_CHANNELS, BoardDescription, CHANNELS, GYRO_CHANNELS, PartKind};
 use crate::consts::STANDARD_GRAVITY_M_S2;
 
 /// Where the white-noise figures come from.
@@ -172,17 +172,21 @@ pub struct FilterSettings {
     /// 1 σ of each gyro's cross-axis terms (E's off-diagonal: the tilt of its sensitive axis
     /// towards each of the other two), per body axis (E's row), rad, at Initialize.
     pub gyro_cross_axis_sigma_rad: nalgebra::Vector3<f64>,
+    /// The same for the accelerometers' scale and cross-axis states A (see `eskf`).
+    pub accel_sensitivity_sigma: nalgebra::Vector3<f64>,
+    pub accel_cross_axis_sigma_rad: nalgebra::Vector3<f64>,
     /// The gyros' scale error that the linear states E do not model, fraction: the
     /// nonlinearity, whose share of a rate changes with the rate. It is constant over a turn,
     /// not white noise, so it enters the covariance as a random walk in the angle turned with
     /// a 1 rad correlation: variance σ²·|Δθ|·1 rad per interval, which over a turn of 1 rad
     /// gives the (σ·Δθ)² of a constant error.
     pub gyro_scale_sigma: f64,
-    /// Accelerometer scale-factor and cross-axis uncertainty, fraction: the velocity error an
-    /// acceleration leaves (ε·Δv). Like the gyros' term, a random walk in the velocity change
+    /// The accelerometers' scale error that the linear states A do not model, fraction: the
+    /// nonlinearity (for a log without a board file, whose A is off, their whole sensitivity
+    /// and cross-axis uncertainty). Like the gyros' term, a random walk in the velocity change
     /// with a 1 m/s correlation: variance ε²·|Δv|·1 m/s per epoch, so a change of 1 m/s leaves
-    /// the (ε·Δv)² of a constant error. Without it the covariance knew nothing of what a
-    /// foot's strides (±4 m/s each) or a car's turns leave in the velocity.
+    /// the (ε·Δv)² of a constant error — without it the covariance of a log's filter knew
+    /// nothing of what a foot's strides (±4 m/s each) or a car's turns leave in the velocity.
     pub accel_scale_sigma: f64,
     /// Whether a sample's rate is the mean over the interval ending at it (digital IMUs) rather
     /// than the rate at its instant (the seed's analog gyros, sampled by the DAQ).
@@ -190,13 +194,9 @@ pub struct FilterSettings {
     /// Full scale of the sensors, rad/s and m/s², for the saturation check (None: unknown).
     pub gyro_full_scale_rad_s: Option<f64>,
     pub accel_full_scale_m_s2: Option<f64>,
-}
-
-/// A part's worst sensitivity error plus its nonlinearity, fraction: what is left of its
-/// scale after the factory trim or the seed's calibration.
-fn scale_error(p: &crate::board::PartErrors) -> f64 {
-    let (lo, hi) = p.sensitivity_error_range;
-    lo.abs().max(hi.abs()) + p.nonlinearity
+    /// The Null before Initialize levels the accelerometers (`NavSettings::level_null`): its
+    /// offsets then hold what the accelerometers' errors read at the Null's attitude.
+    pub level_null: bool,
 }
 
 /// RMS of a sensitivity error drawn evenly from the part's range (about zero, as the filter
@@ -287,6 +287,7 @@ impl FilterSettings {
         // white noise drives the world-frame attitude error, where only an isotropic figure
         // stays diagonal: the worst part's).
         let gyro_parts = GYRO_CHANNELS.map(|c| board.part_errors(c));
+        let accel_parts = ACCEL_CHANNELS.map(|c| board.part_errors(c));
         let split = gyro_parts.map(|p| flicker_split(p.bias_instability_si, p.bias_correlation_s));
         let noise = ProcessNoise {
             gyro_rad_s_rt_hz: worst(g, &|p| p.noise_density_si_per_sqrt_hz),
@@ -318,11 +319,16 @@ impl FilterSettings {
                 .map(|p| cross_axis_rms(p, board.board_misalignment_rad))
                 .into(),
             gyro_scale_sigma: worst(g, &|p| p.nonlinearity),
-            // Sensitivity error, nonlinearity, and the tilt of the sensitive axes (die and board
-            // mounting: a cross-axis sensitivity of tan(angle)).
-            accel_scale_sigma: worst(a, &|p| {
-                scale_error(p) + (p.misalignment_rad + board.board_misalignment_rad).tan()
-            }),
+            // The accelerometers the same way: their sensitivity error and the tilts of their
+            // axes are the states A's, the random walk keeps the nonlinearity. (With the old
+            // random walk of all three kept beside A — 3.8 % on the seed's board — the foot
+            // walk read 0.39 % instead of 0.33 % and the drive's tilt 0.48° instead of 0.44°:
+            // the same errors counted twice.)
+            accel_sensitivity_sigma: accel_parts.map(sensitivity_rms).into(),
+            accel_cross_axis_sigma_rad: accel_parts
+                .map(|p| cross_axis_rms(p, board.board_misalignment_rad))
+                .into(),
+            accel_scale_sigma: worst(a, &|p| p.nonlinearity),
             rate_is_interval_mean: false,
             gyro_full_scale_rad_s: Some(worst(g, &|p| p.full_scale_si.unwrap_or(f64::INFINITY)))
                 .filter(|v| v.is_finite()),
@@ -383,6 +389,8 @@ impl FilterSettings {
             // (95th percentile over 20 units) 0.41 % → 0.43 %.
             gyro_sensitivity_sigma: nalgebra::Vector3::zeros(),
             gyro_cross_axis_sigma_rad: nalgebra::Vector3::zeros(),
+            accel_sensitivity_sigma: nalgebra::Vector3::zeros(),
+            accel_cross_axis_sigma_rad: nalgebra::Vector3::zeros(),
             // Consumer gyros: ±1–3 % sensitivity tolerance after factory trim (the datasheets
             // above); 2 %.
             gyro_scale_sigma: 0.02,
@@ -393,6 +401,7 @@ impl FilterSettings {
             rate_is_interval_mean: true,
             gyro_full_scale_rad_s: None,
             accel_full_scale_m_s2: None,
+            level_null: false,
         }
     }
 }

@@ -27,7 +27,9 @@
 //! the filter's equivalent noise bandwidth, 1.11 · f_c.
 
 use crate::board::description::{PartKind, TempCubic};
-use crate::board::{BoardDescription, CHANNEL_COUNT, CHANNELS, Channel, GYRO_CHANNELS};
+use crate::board::{
+    ACCEL_CHANNELS, BoardDescription, CHANNEL_COUNT, CHANNELS, Channel, GYRO_CHANNELS,
+};
 use nalgebra::Vector3;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -283,8 +285,17 @@ impl BoardErrors {
     /// The gyros' scale and cross-axis error E of this unit (see `SensorBias`): row i is
     /// (1 + sᵢ)·aᵢᵀ − eᵢᵀ, aᵢ the sensitive axis and sᵢ the sensitivity error of gyro i.
     pub fn gyro_scale_error(&self) -> nalgebra::Matrix3<f64> {
+        self.scale_error(GYRO_CHANNELS)
+    }
+
+    /// The accelerometers' scale and cross-axis error A, the same way.
+    pub fn accel_scale_error(&self) -> nalgebra::Matrix3<f64> {
+        self.scale_error(ACCEL_CHANNELS)
+    }
+
+    fn scale_error(&self, channels: [Channel; 3]) -> nalgebra::Matrix3<f64> {
         let mut e = nalgebra::Matrix3::zeros();
-        for (i, ch) in GYRO_CHANNELS.into_iter().enumerate() {
+        for (i, ch) in channels.into_iter().enumerate() {
             let c = &self.channels[ch.index()];
             let mut row = c.axis_body * (1.0 + c.sensitivity_error);
             row[i] -= 1.0;

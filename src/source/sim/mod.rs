@@ -231,6 +231,7 @@ impl SimBoard {
                 accel_m_s2: Vector3::new(bias(Channel::Ax), bias(Channel::Ay), bias(Channel::Az)),
                 gyro_rad_s: Vector3::new(bias(Channel::Wx), bias(Channel::Wy), bias(Channel::Wz)),
                 gyro_scale_error: self.errors.gyro_scale_error(),
+                accel_scale_error: self.errors.accel_scale_error(),
             }),
             ..k.truth
         };
