@@ -483,32 +483,39 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
     )?;
     // The scale states of the filter: how well the drive's turns taught them, and whether
     // their σ tells the truth (the same binomial reading as the gyro biases at rest).
-    let (within, axes, lo, hi) = within_two_sigma(runs.iter().map(|r| &r.gyro_scale_sigmas));
     let rms = |pick: fn(&drive::DriveResult) -> [f64; 3]| {
         let v: Vec<f64> = runs.iter().flat_map(pick).collect();
         100.0 * (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
     };
-    outln!(
-        "  the gyros' sensitivity errors at the end (the scale states' diagonal, without --nhc): error RMS {:.2} % of the units' {:.2} %; within 2σ {within} of {axes} ({lo}–{hi} expected): {}",
-        rms(|r| r.gyro_scale_error),
-        rms(|r| r.gyro_scale_truth),
-        binomial_verdict(
-            within,
-            (lo, hi),
-            ["consistent", "cautious", "OVER-CONFIDENT"]
-        )
-    )?;
-    let (within, axes, lo, hi) = within_two_sigma(runs.iter().map(|r| &r.accel_scale_sigmas));
-    outln!(
-        "  the accelerometers' sensitivity errors at the end (A's diagonal, without --nhc): error RMS {:.2} % of the units' {:.2} %; within 2σ {within} of {axes} ({lo}–{hi} expected): {}",
-        rms(|r| r.accel_scale_error),
-        rms(|r| r.accel_scale_truth),
-        binomial_verdict(
-            within,
-            (lo, hi),
-            ["consistent", "cautious", "OVER-CONFIDENT"]
-        )
-    )?;
+    type PickAxes = fn(&drive::DriveResult) -> [f64; 3];
+    let scale_lines: [(&str, PickAxes, PickAxes, PickAxes); 2] = [
+        (
+            "the gyros' sensitivity errors at the end (the scale states' diagonal, without --nhc)",
+            |r| r.gyro_scale_sigmas,
+            |r| r.gyro_scale_error,
+            |r| r.gyro_scale_truth,
+        ),
+        (
+            "the accelerometers' sensitivity errors at the end (A's diagonal, without --nhc)",
+            |r| r.accel_scale_sigmas,
+            |r| r.accel_scale_error,
+            |r| r.accel_scale_truth,
+        ),
+    ];
+    for (what, sigmas, error, truth) in scale_lines {
+        let sigmas: Vec<[f64; 3]> = runs.iter().map(sigmas).collect();
+        let (within, axes, lo, hi) = within_two_sigma(sigmas.iter());
+        outln!(
+            "  {what}: error RMS {:.2} % of the units' {:.2} %; within 2σ {within} of {axes} ({lo}–{hi} expected): {}",
+            rms(error),
+            rms(truth),
+            binomial_verdict(
+                within,
+                (lo, hi),
+                ["consistent", "cautious", "OVER-CONFIDENT"]
+            )
+        )?;
+    }
     outln!(
         "\nGPS outage {:.0}–{:.0} s, horizontal error into it, 95th percentile [worst] over the seeds",
         drive::OUTAGE_S.0,
