@@ -148,6 +148,13 @@ pub fn turn_by_axis(c: &Matrix3<f64>, turn_body_rad: &Vector3<f64>) -> [Matrix3<
     [0, 1, 2].map(|i| c.column(i) * turn_body_rad.transpose())
 }
 
+/// One sample's [`turn_by_axis`] added to an interval's sums.
+pub fn add_by_axis(sums: &mut [Matrix3<f64>; 3], c: &Matrix3<f64>, body: &Vector3<f64>) {
+    for (sum, share) in sums.iter_mut().zip(turn_by_axis(c, body)) {
+        *sum += share;
+    }
+}
+
 /// The transition matrix Φ ≈ I + F·dt of one interval (first order: the interval is at most a
 /// few tens of milliseconds, where the second-order term is below 10⁻³ of the first for the
 /// rates and accelerations a hand or a car makes), dense: the reference the block-sparse

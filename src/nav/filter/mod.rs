@@ -343,26 +343,16 @@ const GYRO_BIAS_PARTS: [usize; 2] = [BG, BGF];
 /// from the velocity aids — zero velocity, GPS, the non-holonomic constraint — whose errors
 /// are white at the epoch's scale. The accelerometers' A the same way: the plumb line's
 /// hidden acceleration is exactly the error that would teach it a false scale.
-const SCALE_STATES: [usize; 18] = [
-    SG,
-    SG + 1,
-    SG + 2,
-    SG + 3,
-    SG + 4,
-    SG + 5,
-    SG + 6,
-    SG + 7,
-    SG + 8,
-    SA,
-    SA + 1,
-    SA + 2,
-    SA + 3,
-    SA + 4,
-    SA + 5,
-    SA + 6,
-    SA + 7,
-    SA + 8,
-];
+const SCALE_STATES: [usize; 18] = {
+    let mut states = [0; 18];
+    let mut k = 0;
+    while k < 9 {
+        states[k] = SG + k;
+        states[9 + k] = SA + k;
+        k += 1;
+    }
+    states
+};
 
 /// What the plumb line's horizontal part may show beyond the tilt's 3σ in a GPS run, m/s²:
 /// three times the low-passed noise of a consumer accelerometer (≈ 0.03 m/s² over 2 s) plus
@@ -779,19 +769,12 @@ impl Filter {
         e.gyro_raw_body += imu.gyro_body_rad_s;
         e.attitude_dt_s += dt - held_dt_s;
         e.turn_rad += rate * dt;
-        for (sum, share) in e
-            .turn_by_axis_world_rad
-            .iter_mut()
-            .zip(eskf::turn_by_axis(&c, &(rate * dt)))
-        {
-            *sum += share;
-        }
-        for (sum, share) in e.dv_by_axis_world_m_s.iter_mut().zip(eskf::turn_by_axis(
+        eskf::add_by_axis(&mut e.turn_by_axis_world_rad, &c, &(rate * dt));
+        eskf::add_by_axis(
+            &mut e.dv_by_axis_world_m_s,
             &c,
             &((force - self.accel_error_origin_body) * dt),
-        )) {
-            *sum += share;
-        }
+        );
         if let Some(m) = mag {
             e.mag_world += c * m;
             e.mag_samples += 1;

@@ -102,6 +102,10 @@ pub struct SimBoard {
     /// The GPS antenna in the body frame, m (the board description's).
     gps_antenna_body_m: Vector3<f64>,
     errors: BoardErrors,
+    /// The unit's gyro and accelerometer scale and cross-axis errors (E and A of the
+    /// truth), constants of the unit built once from `errors`.
+    gyro_scale_error: nalgebra::Matrix3<f64>,
+    accel_scale_error: nalgebra::Matrix3<f64>,
     analog: AnalogChain,
     thermal: ThermalModel,
     /// Each sensor's own temperature (lagging the board's by its thermal mass), °C.
@@ -167,6 +171,8 @@ impl SimBoard {
             board,
             board_name,
             gps_antenna_body_m,
+            gyro_scale_error: errors.gyro_scale_error(),
+            accel_scale_error: errors.accel_scale_error(),
             errors,
             config,
             rng,
@@ -230,8 +236,8 @@ impl SimBoard {
             sensor_bias: Some(crate::sample::SensorBias {
                 accel_m_s2: Vector3::new(bias(Channel::Ax), bias(Channel::Ay), bias(Channel::Az)),
                 gyro_rad_s: Vector3::new(bias(Channel::Wx), bias(Channel::Wy), bias(Channel::Wz)),
-                gyro_scale_error: self.errors.gyro_scale_error(),
-                accel_scale_error: self.errors.accel_scale_error(),
+                gyro_scale_error: self.gyro_scale_error,
+                accel_scale_error: self.accel_scale_error,
             }),
             ..k.truth
         };
