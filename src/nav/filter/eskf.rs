@@ -233,46 +233,92 @@ const TRANSITION_BLOCKS: [(usize, usize); 14] = [
     (VEL, SA + 6),
 ];
 
-/// P ← Φ P Φᵀ + Q, as P + D P + (D P)ᵀ + D P Dᵀ with D = Φ − I, which is zero but for the
-/// fourteen 3×3 blocks of [`TRANSITION_BLOCKS`]: each product takes only those (a tenth of
-/// the dense N × N products; checked against them in a test), and D is never built whole.
+/// The states whose rows of Φ − I hold a block of [`TRANSITION_BLOCKS`], in ascending order:
+/// the attitude, velocity, position and the biases. The scale states E and A are constants
+/// (their rows of Φ are the identity's), so where both of an entry's states are scale
+/// states the propagation leaves P as it is.
+const MOVING: [usize; 6] = [ATT, VEL, POS, BG, BA, BGF];
+/// Number of moving states.
+const NM: usize = 3 * MOVING.len();
+/// The scale states, which [`MOVING`] leaves out: two runs of nine.
+const CONSTANT: [usize; 2] = [SG, SA];
+const _: () = assert!(NM + 9 * CONSTANT.len() == N);
+
+/// Where a moving block starts among the moving states.
+const fn moving_index(block: usize) -> usize {
+    match block {
+        ATT => 0,
+        VEL => 3,
+        POS => 6,
+        BG => 9,
+        BA => 12,
+        BGF => 15,
+        _ => panic!("not a moving block"),
+    }
+}
+
+/// P ← Φ P Φᵀ + Q with Φ = I + D, D zero but for the fourteen 3×3 blocks of
+/// [`TRANSITION_BLOCKS`], all in the rows of the [`MOVING`] states: M = Φ P differs from P
+/// only in those 18 rows (P + D P there), and Φ P Φᵀ = M Φᵀ differs from M only in those 18
+/// columns. So the moving rows of M are built from D's blocks, the moving × moving corner of
+/// M Φᵀ from M's moving rows, and the 18 × 18 corner of the scale states is left alone —
+/// 6 800 products in place of the 93 000 of the dense form (checked equal to it in a test),
+/// and D is never built whole.
 pub fn propagate(p: &mut Cov, iv: &Interval, noise: &ProcessNoise) {
     let blocks = transition_blocks(iv, noise);
-    // P Dᵀ: column block r sums P's column blocks c times D's block (r, c) transposed.
-    let mut pdt = Cov::zeros();
-    for (&(r, c), b) in TRANSITION_BLOCKS.iter().zip(&blocks) {
-        let product = p.fixed_view::<N, 3>(0, c) * b.transpose();
-        let mut target = pdt.fixed_view_mut::<N, 3>(0, r);
-        target += product;
+    // The moving rows of M = Φ P: P's rows plus D's block (r, c) times P's row block c.
+    let mut m = SMatrix::<f64, NM, N>::zeros();
+    for (k, &r) in MOVING.iter().enumerate() {
+        m.fixed_view_mut::<3, N>(3 * k, 0)
+            .copy_from(&p.fixed_view::<3, N>(r, 0));
     }
-    // D P Dᵀ = D (P Dᵀ): row block r sums D's block (r, c) times the row blocks c.
-    let mut dpdt = Cov::zeros();
     for (&(r, c), b) in TRANSITION_BLOCKS.iter().zip(&blocks) {
-        let product = b * pdt.fixed_view::<3, N>(c, 0);
-        let mut target = dpdt.fixed_view_mut::<3, N>(r, 0);
-        target += product;
+        m.fixed_view_mut::<3, N>(moving_index(r), 0)
+            .gemm(1.0, b, &p.fixed_view::<3, N>(c, 0), 1.0);
     }
-    // P + D P + P Dᵀ + D P Dᵀ (D P = (P Dᵀ)ᵀ, P being symmetric): the lower triangle,
-    // mirrored (the sum is symmetric).
-    for j in 0..N {
-        for i in j..N {
-            let v = p[(i, j)] + pdt[(j, i)] + pdt[(i, j)] + dpdt[(i, j)];
-            p[(i, j)] = v;
-            p[(j, i)] = v;
+    // Their moving columns of M Φᵀ: M's plus M's column block c times D's block (r, c)
+    // transposed.
+    let mut corner = SMatrix::<f64, NM, NM>::zeros();
+    for (k, &r) in MOVING.iter().enumerate() {
+        corner
+            .fixed_view_mut::<NM, 3>(0, 3 * k)
+            .copy_from(&m.fixed_view::<NM, 3>(0, r));
+    }
+    for (&(r, c), b) in TRANSITION_BLOCKS.iter().zip(&blocks) {
+        corner.fixed_view_mut::<NM, 3>(0, moving_index(r)).gemm(
+            1.0,
+            &m.fixed_view::<NM, 3>(0, c),
+            &b.transpose(),
+            1.0,
+        );
+    }
+    // Written back symmetric: the scale states' columns of the moving rows are M's (and their
+    // rows the mirror), the moving corner its lower triangle, mirrored (block (a, b) below
+    // the diagonal and the diagonal blocks' lower triangles).
+    for (a, &ra) in MOVING.iter().enumerate() {
+        let rows = m.fixed_view::<3, N>(3 * a, 0);
+        for &first in &CONSTANT {
+            let block = rows.fixed_view::<3, 9>(0, first);
+            p.fixed_view_mut::<3, 9>(ra, first).copy_from(&block);
+            p.fixed_view_mut::<9, 3>(first, ra).tr_copy_from(&block);
+        }
+        for (b, &rb) in MOVING[..=a].iter().enumerate() {
+            let block = corner.fixed_view::<3, 3>(3 * a, 3 * b);
+            if a == b {
+                for i in 0..3 {
+                    for j in 0..=i {
+                        p[(ra + i, ra + j)] = block[(i, j)];
+                        p[(ra + j, ra + i)] = block[(i, j)];
+                    }
+                }
+            } else {
+                p.fixed_view_mut::<3, 3>(ra, rb).copy_from(&block);
+                p.fixed_view_mut::<3, 3>(rb, ra).tr_copy_from(&block);
+            }
         }
     }
     for (k, q) in process_noise(iv, noise).iter().enumerate() {
         p[(k, k)] += q;
-    }
-}
-
-pub fn symmetrise(p: &mut Cov) {
-    for j in 0..N {
-        for i in 0..j {
-            let mean = 0.5 * (p[(i, j)] + p[(j, i)]);
-            p[(i, j)] = mean;
-            p[(j, i)] = mean;
-        }
     }
 }
 
@@ -326,14 +372,25 @@ pub struct Innovation<const M: usize> {
     pub test_ratio: f64,
 }
 
-/// Innovation statistics of `y` under `h` and `r` (no state change).
+/// What the innovation's test computed that its update needs again: H P, S and S⁻¹ for one
+/// measurement under one covariance (the update must be applied to that same P).
+#[derive(Debug, Clone, Copy)]
+pub struct Gain<const M: usize> {
+    hp: SMatrix<f64, M, N>,
+    s: SMatrix<f64, M, M>,
+    s_inv: SMatrix<f64, M, M>,
+}
+
+/// Innovation statistics of `y` under `h` and `r` (no state change), and what its update
+/// needs.
 pub fn innovation<const M: usize>(
     p: &Cov,
     h: &SMatrix<f64, M, N>,
     r: &SMatrix<f64, M, M>,
     y: &SVector<f64, M>,
-) -> Option<(Innovation<M>, SMatrix<f64, M, M>)> {
-    let s = times_ht(&h_times_p(h, p), h) + r;
+) -> Option<(Innovation<M>, Gain<M>)> {
+    let hp = h_times_p(h, p);
+    let s = times_ht(&hp, h) + r;
     let s_inv = s.try_inverse()?;
     let test_ratio = (y.transpose() * s_inv * y)[(0, 0)];
     test_ratio.is_finite().then_some((
@@ -342,21 +399,15 @@ pub fn innovation<const M: usize>(
             variance: s.diagonal(),
             test_ratio,
         },
-        s_inv,
+        Gain { hp, s, s_inv },
     ))
 }
 
 /// Kalman update in Joseph form, P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ, which stays symmetric and
 /// positive definite under round-off where the short form (I − KH) P does not. Returns the
-/// error-state estimate δx = K y to inject.
-pub fn update<const M: usize>(
-    p: &mut Cov,
-    h: &SMatrix<f64, M, N>,
-    r: &SMatrix<f64, M, M>,
-    y: &SVector<f64, M>,
-    s_inv: &SMatrix<f64, M, M>,
-) -> ErrorVector {
-    update_considering(p, h, r, y, s_inv, &[])
+/// error-state estimate δx = K y to inject. `gain` is [`innovation`]'s for this P.
+pub fn update<const M: usize>(p: &mut Cov, gain: &Gain<M>, y: &SVector<f64, M>) -> ErrorVector {
+    update_considering(p, gain, y, &[])
 }
 
 /// The same update with the error states `considered` left as they are: their rows of the
@@ -365,13 +416,11 @@ pub fn update<const M: usize>(
 /// follow. The Joseph form holds for any gain, so P stays exact for this suboptimal one.
 pub fn update_considering<const M: usize>(
     p: &mut Cov,
-    h: &SMatrix<f64, M, N>,
-    r: &SMatrix<f64, M, M>,
+    gain: &Gain<M>,
     y: &SVector<f64, M>,
-    s_inv: &SMatrix<f64, M, M>,
     considered: &[usize],
 ) -> ErrorVector {
-    let hp = h_times_p(h, p);
+    let Gain { hp, s, s_inv } = gain;
     // P Hᵀ = (H P)ᵀ, P being symmetric.
     let mut k = hp.transpose() * s_inv;
     for &i in considered {
@@ -380,48 +429,49 @@ pub fn update_considering<const M: usize>(
     // (I − KH) P (I − KH)ᵀ + K R Kᵀ = P − A − Aᵀ + K S Kᵀ with A = K (H P) and S = H P Hᵀ + R,
     // for any gain K. A has rows only where K has (a consider update zeroes half of them —
     // the plumb line and the compass leave the 18 scale states alone) and K S Kᵀ only that
-    // block: each product runs over K's non-zero rows alone, a fraction of the dense form's
-    // three N × M × N products (checked equal to it in a test).
-    let mut rows = [0usize; N];
-    let mut n_rows = 0;
-    for i in 0..N {
-        if k.row(i).iter().any(|&v| v != 0.0) {
-            rows[n_rows] = i;
-            n_rows += 1;
-        }
-    }
-    let rows = &rows[..n_rows];
-    let s = times_ht(&hp, h) + r;
+    // block: only the entries in a row or column of K's non-zero rows change, each by M-term
+    // sums, in place — a fraction of the dense form's three N × M × N products (checked equal
+    // to it in a test), and no N × N temporary.
     let ks = k * s;
-    let mut a = Cov::zeros();
-    for &i in rows {
-        for j in 0..N {
-            let mut sum = 0.0;
-            for m in 0..M {
-                sum += k[(i, m)] * hp[(m, j)];
-            }
-            a[(i, j)] = sum;
-        }
-    }
-    // K S Kᵀ is symmetric: its lower triangle alone (rows are in ascending order).
-    let mut kskt = Cov::zeros();
-    for (n, &i) in rows.iter().enumerate() {
-        for &j in &rows[..=n] {
-            let mut sum = 0.0;
-            for m in 0..M {
-                sum += ks[(i, m)] * k[(j, m)];
-            }
-            kskt[(i, j)] = sum;
-        }
-    }
+    let live = std::array::from_fn::<bool, N, _>(|i| k.row(i).iter().any(|&v| v != 0.0));
+    // A's entry (i, j): row i of K times column j of H P.
+    let a = |i: usize, j: usize| (0..M).fold(0.0, |sum, m| sum + k[(i, m)] * hp[(m, j)]);
     for j in 0..N {
         for i in j..N {
-            let v = p[(i, j)] - a[(i, j)] - a[(j, i)] + kskt[(i, j)];
+            let mut v = p[(i, j)];
+            if live[i] {
+                v -= a(i, j);
+            }
+            if live[j] {
+                v -= a(j, i);
+                if live[i] {
+                    v += (0..M).fold(0.0, |sum, m| sum + ks[(i, m)] * k[(j, m)]);
+                }
+            }
             p[(i, j)] = v;
             p[(j, i)] = v;
         }
     }
     k * y
+}
+
+/// The reset after an injection, P ← G P Gᵀ with G the identity but for its attitude block
+/// `g` (Solà 2017, §7.2): the attitude rows become g times P's (and the columns their
+/// mirror), the attitude corner g P Gᵀ, symmetrised against round-off.
+pub fn reset_attitude(p: &mut Cov, g: &Matrix3<f64>) {
+    let rows = g * p.fixed_view::<3, N>(ATT, 0);
+    let corner = rows.fixed_view::<3, 3>(0, ATT) * g.transpose();
+    for i in 0..3 {
+        for j in 0..N {
+            let v = if (ATT..ATT + 3).contains(&j) {
+                0.5 * (corner[(i, j - ATT)] + corner[(j - ATT, i)])
+            } else {
+                rows[(i, j)]
+            };
+            p[(ATT + i, j)] = v;
+            p[(j, ATT + i)] = v;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -468,17 +518,17 @@ mod tests {
             .copy_from(&Matrix3::identity());
         let r = Matrix3::identity() * 0.3;
         let y = Vector3::new(0.1, -0.2, 0.05);
-        let (_, s_inv) = innovation(&p0, &h, &r, &y).unwrap();
+        let (_, gain) = innovation(&p0, &h, &r, &y).unwrap();
         let mut p = p0;
-        update(&mut p, &h, &r, &y, &s_inv);
-        let k = p0 * h.transpose() * s_inv;
+        update(&mut p, &gain, &y);
+        let k = p0 * h.transpose() * gain.s_inv;
         let ikh = Cov::identity() - k * h;
         let dense = ikh * p0 * ikh.transpose() + k * r * k.transpose();
         assert!((p - dense).norm() < 1e-12 * dense.norm());
         // And for a consider update's gain (rows zeroed), which the rows-only products skip.
         let considered = [SA, SA + 4, BG + 1, ATT + 2];
         let mut p = p0;
-        update_considering(&mut p, &h, &r, &y, &s_inv, &considered);
+        update_considering(&mut p, &gain, &y, &considered);
         let mut k = k;
         for &i in &considered {
             k.row_mut(i).fill(0.0);
@@ -499,10 +549,10 @@ mod tests {
             .copy_from(&Matrix3::identity());
         let r = Matrix3::identity() * 0.01;
         let y = Vector3::new(0.1, -0.2, 0.05);
-        let (_, s_inv) = innovation(&p0, &h, &r, &y).unwrap();
+        let (_, gain) = innovation(&p0, &h, &r, &y).unwrap();
         let considered = [ATT + 2, BG + 2];
         let mut p = p0;
-        let dx = update_considering(&mut p, &h, &r, &y, &s_inv, &considered);
+        let dx = update_considering(&mut p, &gain, &y, &considered);
         for &i in &considered {
             assert_eq!(dx[i], 0.0);
             assert!((p[(i, i)] - p0[(i, i)]).abs() < 1e-12, "variance of {i}");
@@ -512,8 +562,22 @@ mod tests {
         assert!(dx[VEL].abs() > 0.05);
         assert!(p.cholesky().is_some());
         let mut optimal = p0;
-        update(&mut optimal, &h, &r, &y, &s_inv);
+        update(&mut optimal, &gain, &y);
         assert!(p.trace() >= optimal.trace());
+    }
+
+    #[test]
+    fn the_attitude_reset_equals_its_dense_form() {
+        let a = Cov::from_fn(|i, j| ((i * 3 + j * 5) % 11) as f64 * 0.03 - 0.1);
+        let p0 = a * a.transpose() + Cov::identity();
+        let g = Matrix3::identity() + skew(&Vector3::new(0.02, -0.01, 0.03)) * 0.5;
+        let mut big_g = Cov::identity();
+        big_g.fixed_view_mut::<3, 3>(ATT, ATT).copy_from(&g);
+        let dense = big_g * p0 * big_g.transpose();
+        let mut p = p0;
+        reset_attitude(&mut p, &g);
+        assert!((p - dense).norm() < 1e-12 * dense.norm());
+        assert_eq!(p, p.transpose());
     }
 
     #[test]
@@ -638,8 +702,8 @@ mod tests {
         let zs = [0.9, 1.1, 1.05, 0.95, 1.2, 0.8, 1.0, 1.02];
         for z in zs {
             let y = SVector::<f64, 1>::new(z - x);
-            let (_, s_inv) = innovation(&p, &h, &r, &y).unwrap();
-            let dx = update(&mut p, &h, &r, &y, &s_inv);
+            let (_, gain) = innovation(&p, &h, &r, &y).unwrap();
+            let dx = update(&mut p, &gain, &y);
             x += dx[BG];
         }
         let n = zs.len() as f64;

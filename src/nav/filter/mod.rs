@@ -240,6 +240,9 @@ pub struct Filter {
     /// The attitude held at rest (`hold`).
     hold: AttitudeHold,
     p: Cov,
+    /// The 1 σ of `p` the solution reports, taken whenever `p` changes (its square roots,
+    /// once per epoch and fix rather than on every record).
+    sigma: Sigma,
     /// Previous sample's corrected rate, world acceleration and time.
     previous: Option<(Vector3<f64>, Vector3<f64>, f64)>,
     epoch: Epoch,
@@ -366,6 +369,30 @@ const AIDED_MOVING_M_S: f64 = 1.0;
 /// How long a GPS velocity speaks for the board's motion, s: one and a half fixes at 1 Hz.
 const GPS_MOVING_WITHIN_S: f64 = 1.5;
 
+/// The variance of the gyro bias the rate is corrected by (slow and fast part together) per
+/// body axis, rad²/s².
+fn gyro_bias_variance(p: &Cov) -> Vector3<f64> {
+    Vector3::from_fn(|k, _| {
+        let (s, f) = (BG + k, BGF + k);
+        p[(s, s)] + p[(f, f)] + 2.0 * p[(s, f)]
+    })
+}
+
+/// The 1 σ a solution reports from the covariance `p`.
+fn sigma_of(p: &Cov) -> Sigma {
+    let sd = |k: usize| p[(k, k)].max(0.0).sqrt();
+    let v3 = |k: usize| Vector3::new(sd(k), sd(k + 1), sd(k + 2));
+    Sigma {
+        attitude_world_rad: v3(ATT),
+        velocity_world_m_s: v3(VEL),
+        position_world_m: v3(POS),
+        position_east_north_m2: p[(POS, POS + 1)],
+        gyro_bias_body_rad_s: gyro_bias_variance(p).map(|v| v.max(0.0).sqrt()),
+        accel_bias_body_m_s2: v3(BA),
+        gyro_scale_error_body: Matrix3::from_fn(|i, j| sd(SG + 3 * i + j)),
+    }
+}
+
 impl Filter {
     pub fn new(settings: FilterSettings) -> Self {
         Self {
@@ -382,6 +409,7 @@ impl Filter {
             accel_error_origin_body: Vector3::zeros(),
             hold: AttitudeHold::default(),
             p: Cov::identity(),
+            sigma: sigma_of(&Cov::identity()),
             previous: None,
             epoch: Epoch::start(),
             plumb: PlumbLine::default(),
@@ -584,6 +612,7 @@ impl Filter {
             Vector3::zeros()
         };
         self.p = p;
+        self.sigma = sigma_of(&self.p);
         self.epoch = Epoch::start();
         // The rest window's mean is as good a plumb line as a full low-pass.
         self.plumb = PlumbLine {
@@ -614,8 +643,6 @@ impl Filter {
 
     /// The current solution (identity and zeros before Initialize).
     pub fn solution(&self) -> Solution {
-        let d = self.p.diagonal().map(|v| v.max(0.0).sqrt());
-        let v3 = |k: usize| Vector3::new(d[k], d[k + 1], d[k + 2]);
         Solution {
             world_from_body: self.world_from_body,
             angles: crate::attitude::EulerAngles::from_quaternion(&self.world_from_body),
@@ -624,25 +651,14 @@ impl Filter {
             gyro_bias_body_rad_s: self.gyro_bias_total(),
             accel_bias_body_m_s2: self.accel_bias,
             gyro_scale_error_body: self.gyro_error,
-            sigma: self.initialized.then(|| Sigma {
-                attitude_world_rad: v3(ATT),
-                velocity_world_m_s: v3(VEL),
-                position_world_m: v3(POS),
-                position_east_north_m2: self.p[(POS, POS + 1)],
-                gyro_bias_body_rad_s: self.gyro_bias_variance().map(|v| v.max(0.0).sqrt()),
-                accel_bias_body_m_s2: v3(BA),
-                gyro_scale_error_body: Matrix3::from_fn(|i, j| d[SG + 3 * i + j]),
-            }),
+            sigma: self.initialized.then_some(self.sigma),
         }
     }
 
     /// The variance of the gyro bias the rate is corrected by (slow and fast part together)
     /// per body axis, rad²/s².
     fn gyro_bias_variance(&self) -> Vector3<f64> {
-        Vector3::from_fn(|k, _| {
-            let (s, f) = (BG + k, BGF + k);
-            self.p[(s, s)] + self.p[(f, f)] + 2.0 * self.p[(s, f)]
-        })
+        gyro_bias_variance(&self.p)
     }
 
     /// The gyro bias the rate is corrected by: the sum of its slow and fast part.
@@ -731,6 +747,7 @@ impl Filter {
             for k in 0..3 {
                 self.p[(VEL + k, VEL + k)] += v_m_s * v_m_s;
             }
+            self.sigma = sigma_of(&self.p);
         }
         self.was_still = still;
         // A slow turn below the detector's threshold is no rest for the gyros (`TurnWindow`):
@@ -994,6 +1011,7 @@ impl Filter {
         self.diagnostics.at_stance = self.stance.as_ref().map(|_| e.stance);
         self.diagnostics.sensor_fault = e.fault;
         self.diagnostics.epoch = true;
+        self.sigma = sigma_of(&self.p);
     }
 
     /// Try one measurement: gate, update, inject. Fills the record's statistics and status.
@@ -1020,7 +1038,7 @@ impl Filter {
         for k in 0..M {
             record.innovation[k] = y[k];
         }
-        let Some((inn, s_inv)) = eskf::innovation(&self.p, h, r, y) else {
+        let Some((inn, gain)) = eskf::innovation(&self.p, h, r, y) else {
             record.status = AidStatus::RejectedGate;
             return;
         };
@@ -1033,13 +1051,13 @@ impl Filter {
             return;
         }
         let dx = if self.heading_known || considered.contains(&(ATT + 2)) {
-            eskf::update_considering(&mut self.p, h, r, y, &s_inv, considered)
+            eskf::update_considering(&mut self.p, &gain, y, considered)
         } else {
             let mut with_heading = [0; N];
             with_heading[..considered.len()].copy_from_slice(considered);
             with_heading[considered.len()] = ATT + 2;
             let all = &with_heading[..=considered.len()];
-            eskf::update_considering(&mut self.p, h, r, y, &s_inv, all)
+            eskf::update_considering(&mut self.p, &gain, y, all)
         };
         self.inject(&dx);
         record.status = AidStatus::Accepted;
@@ -1051,9 +1069,9 @@ impl Filter {
     fn inject(&mut self, dx: &ErrorVector) {
         let v = |k: usize| Vector3::new(dx[k], dx[k + 1], dx[k + 2]);
         let dtheta = v(ATT);
-        self.world_from_body = UnitQuaternion::new_normalize(
-            (UnitQuaternion::from_scaled_axis(dtheta) * self.world_from_body).into_inner(),
-        );
+        let turn = UnitQuaternion::from_scaled_axis(dtheta);
+        self.world_from_body =
+            UnitQuaternion::new_normalize((turn * self.world_from_body).into_inner());
         self.translation.velocity_world_m_s += v(VEL);
         self.translation.position_world_m += v(POS);
         self.gyro_bias += v(BG);
@@ -1063,18 +1081,12 @@ impl Filter {
         self.accel_bias += v(BA);
         self.accel_error += Matrix3::from_row_slice(&dx.as_slice()[SA..SA + 9]);
         // The plumb line's past samples were resolved with the old attitude: turn them too.
-        let turn = UnitQuaternion::from_scaled_axis(dtheta);
         self.plumb.force_world = turn * self.plumb.force_world;
         self.plumb.world_from_body =
             turn.to_rotation_matrix().into_inner() * self.plumb.world_from_body;
         // G is the identity but for its attitude block: G P Gᵀ changes the attitude rows and
         // columns only.
-        let g = Matrix3::identity() + skew(&dtheta) * 0.5;
-        let rows = g * self.p.fixed_view::<3, N>(ATT, 0);
-        self.p.fixed_view_mut::<3, N>(ATT, 0).copy_from(&rows);
-        let cols = self.p.fixed_view::<N, 3>(0, ATT) * g.transpose();
-        self.p.fixed_view_mut::<N, 3>(0, ATT).copy_from(&cols);
-        eskf::symmetrise(&mut self.p);
+        eskf::reset_attitude(&mut self.p, &(Matrix3::identity() + skew(&dtheta) * 0.5));
         // The previous sample's corrected rate carries the old gyro bias; the next interval's
         // two-sample step starts from the corrected one.
         if let Some((rate, accel, t)) = self.previous {
@@ -1093,6 +1105,17 @@ impl Filter {
     /// `position_world_m` is where the navigation placed the fix in its world (`nav::frame`;
     /// None: the fix has no usable position).
     pub fn gps(
+        &mut self,
+        fix: &GpsFix,
+        position_world_m: Option<Vector3<f64>>,
+        events: &mut Vec<FilterEvent>,
+    ) -> [AidRecord; 2] {
+        let records = self.gps_epoch(fix, position_world_m, events);
+        self.sigma = sigma_of(&self.p);
+        records
+    }
+
+    fn gps_epoch(
         &mut self,
         fix: &GpsFix,
         position_world_m: Option<Vector3<f64>>,
@@ -2341,5 +2364,41 @@ mod tests {
             "P lost positive definiteness with E"
         );
         assert!(f.solution().tilt_error_rad(&q).to_degrees() < 1.0);
+    }
+
+    /// The σ the solution reports is taken whenever the covariance changes, not on every
+    /// record: through a drive's rests, starts, fixes, an outage and a glitch it must be the
+    /// covariance's at every record.
+    #[test]
+    fn the_reported_sigma_is_the_covariances_at_every_record() {
+        use crate::board::BoardDescription;
+        use crate::nav::Fed;
+        use crate::source::Source;
+        use crate::source::sim::gps::GpsSettings;
+        use crate::source::sim::scenario::Scenario;
+        let board = std::sync::Arc::new(BoardDescription::seed());
+        let mut scenario = Scenario::builtin("drive").unwrap();
+        scenario.gps = Some(GpsSettings {
+            rate_hz: 1.0,
+            noise_m: 3.0,
+            outages_s: vec![(60.0, 75.0)],
+            correlation_s: 0.0,
+            glitches: vec![(100.0, Vector3::new(100.0, 0.0, 0.0))],
+        });
+        let settings = FilterSettings::from_board(&board);
+        let (mut nav, mut source) = crate::accuracy::simulated(&board, scenario, 3, settings);
+        let (mut events, mut checked) = (Vec::new(), 0u64);
+        while let Some(item) = source.next_item().unwrap() {
+            if let Fed::State(state) = nav.feed(&item, &mut events) {
+                let f = state.filter.unwrap();
+                if f.initialized {
+                    let p = nav.filter().unwrap().covariance();
+                    assert_eq!(f.solution.sigma, Some(sigma_of(p)), "{}", state.imu.t_s);
+                    checked += 1;
+                }
+            }
+            events.clear();
+        }
+        assert!(checked > 50_000, "{checked}");
     }
 }
