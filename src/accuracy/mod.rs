@@ -232,6 +232,23 @@ pub fn run(board: &Arc<BoardDescription>, scenario: &str, seed: u64) -> Result<R
     Ok(out)
 }
 
+/// The dynamic tests of the attitude report and the seed's figure for each.
+const DYNAMIC: [(&str, &str); 2] = [("circle70", "3× static"), ("swing70", "—")];
+
+/// The dynamic tests on each unit after calibrating it as a user would (`calibrate accel` on
+/// its `multipos` run, `calibrate gyro` on its `turntable` run): the navigation then reads the
+/// fitted tables from the board file. Per seed, the runs in the order of [`DYNAMIC`].
+fn dynamic_fitted(base: &crate::app::Board, seeds: &[u64]) -> Result<Vec<[RunResult; 2]>> {
+    crate::drift::in_parallel(seeds, |s| {
+        let unit = Arc::new(
+            crate::calibrate::check::calibrate_motion(base, s)?
+                .board
+                .description,
+        );
+        Ok([run(&unit, DYNAMIC[0].0, s)?, run(&unit, DYNAMIC[1].0, s)?])
+    })
+}
+
 /// A scenario over every seed, on all cores.
 pub fn over_seeds(
     board: &Arc<BoardDescription>,
@@ -317,7 +334,8 @@ pub fn report(
     part: crate::cli::AccuracyPart,
 ) -> Result<()> {
     use crate::cli::AccuracyPart;
-    let board = Arc::new(crate::app::board(board)?.description);
+    let base = crate::app::board(board)?;
+    let board = Arc::new(base.description.clone());
     board.spec.calibration.refuse_for_many_units("accuracy")?;
     let seeds: Vec<u64> = (1..=seeds).collect();
     let n = seeds.len();
@@ -327,7 +345,7 @@ pub fn report(
     )?;
     outln!("beside the seed's levelling on the same runs and the figures the seed measured\n")?;
     if matches!(part, AccuracyPart::All | AccuracyPart::Attitude) {
-        attitude_report(&board, &seeds)?;
+        attitude_report(&base, &board, &seeds)?;
     }
     if matches!(part, AccuracyPart::All | AccuracyPart::Gps) {
         gps_report(&board, &seeds)?;
@@ -661,7 +679,11 @@ fn nees_cell(t_s: f64, mean: f64, (lo, hi): (f64, f64)) -> String {
 }
 
 /// The part without GPS: at rest, dynamic, attitude consistency.
-fn attitude_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
+fn attitude_report(
+    base: &crate::app::Board,
+    board: &Arc<BoardDescription>,
+    seeds: &[u64],
+) -> Result<()> {
     let board = board.clone();
     let n = seeds.len();
     let still = over_seeds(&board, "still", seeds)?;
@@ -697,7 +719,7 @@ fn attitude_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         "\ndynamic, tilt RMS from Initialize to the end    filter              levelling    seed      target"
     )?;
     let mut dynamic = Vec::new();
-    for (scenario, seed_figure) in [("circle70", "3× static"), ("swing70", "—")] {
+    for (scenario, seed_figure) in DYNAMIC {
         let runs = over_seeds(&board, scenario, seeds)?;
         let v = [
             runs.iter().map(|r| r.tilt_rms_deg[0]).collect::<Vec<_>>(),
@@ -705,6 +727,21 @@ fn attitude_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         ];
         line(scenario, &v, "°", seed_figure, 0.5, None)?;
         dynamic.push((scenario, runs));
+    }
+    // What the two tests miss by is the sensors' scale and alignment (README, "Accuracy"):
+    // the same tests on each unit after it is calibrated as a user would calibrate it.
+    outln!(
+        "  each unit calibrated first (`calibrate accel` on its multipos run, `calibrate gyro` on its turntable run):"
+    )?;
+    let fitted = dynamic_fitted(base, seeds)?;
+    for (k, (scenario, _)) in DYNAMIC.iter().enumerate() {
+        let v = [0, 1].map(|m| {
+            fitted
+                .iter()
+                .map(|r| r[k].tilt_rms_deg[m])
+                .collect::<Vec<_>>()
+        });
+        line(&format!("{scenario}, calibrated"), &v, "°", "—", 0.5, None)?;
     }
     let mut sets = vec![("still", &still)];
     for (name, runs) in &dynamic {
@@ -754,6 +791,24 @@ mod tests {
         );
         assert!(r.heading_drift_deg[1] < r.heading_drift_deg[0] / 5.0);
         assert!(r.gyro_bias_sigmas.iter().all(|s| s.is_finite()));
+    }
+
+    /// The report's "calibrated" lines: each unit's own fits reach the navigation through its
+    /// board file, and they take off most of what circle70 misses by (the sensors' scale and
+    /// alignment: 20 seeds, 0.98° → 0.55°).
+    #[test]
+    fn calibrating_each_unit_first_cuts_its_circling_tilt() {
+        let base = crate::app::board(None).unwrap();
+        let seeds = [1, 2, 3, 4];
+        let fitted = dynamic_fitted(&base, &seeds).unwrap();
+        let raw = over_seeds(&seed_board(), DYNAMIC[0].0, &seeds).unwrap();
+        // Per unit the calibrated run's tilt RMS is 0.28–0.75 of the uncalibrated (20 seeds).
+        let cal: f64 = fitted.iter().map(|f| f[0].tilt_rms_deg[1]).sum();
+        let uncal: f64 = raw.iter().map(|r| r.tilt_rms_deg[1]).sum();
+        assert!(
+            cal < 0.75 * uncal,
+            "circle70 over four units: {cal:.3}° calibrated vs {uncal:.3}°"
+        );
     }
 
     #[test]
