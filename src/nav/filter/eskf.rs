@@ -257,6 +257,15 @@ const fn moving_index(block: usize) -> usize {
     }
 }
 
+// Every block of Φ − I lies in a moving row: checked when the program is built.
+const _: () = {
+    let mut k = 0;
+    while k < TRANSITION_BLOCKS.len() {
+        moving_index(TRANSITION_BLOCKS[k].0);
+        k += 1;
+    }
+};
+
 /// P ← Φ P Φᵀ + Q with Φ = I + D, D zero but for the fourteen 3×3 blocks of
 /// [`TRANSITION_BLOCKS`], all in the rows of the [`MOVING`] states: M = Φ P differs from P
 /// only in those 18 rows (P + D P there), and Φ P Φᵀ = M Φᵀ differs from M only in those 18
