@@ -577,12 +577,6 @@ impl Filter {
         }
     }
 
-    /// The variance of the gyro bias the rate is corrected by (slow and fast part together)
-    /// per body axis, rad²/s².
-    fn gyro_bias_variance(&self) -> Vector3<f64> {
-        gyro_bias_variance(&self.p)
-    }
-
     /// The gyro bias the rate is corrected by: the sum of its slow and fast part.
     fn gyro_bias_total(&self) -> Vector3<f64> {
         self.gyro_bias + self.gyro_bias_fast
@@ -677,7 +671,7 @@ impl Filter {
         // one is neither held nor in a resting epoch), but every sample fills the window.
         self.turn_window.add(imu.t_s, &rate);
         let turning = still && {
-            let bias_sigma_rad_s = self.gyro_bias_variance().sum().max(0.0).sqrt();
+            let bias_sigma_rad_s = gyro_bias_variance(&self.p).sum().max(0.0).sqrt();
             self.turn_window.turning(bias_sigma_rad_s)
         };
         self.epoch.turning |= turning;
