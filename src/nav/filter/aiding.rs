@@ -54,6 +54,22 @@ impl Filter {
         y: &SVector<f64, M>,
         considered: &[usize],
     ) {
+        self.try_update_spread(record, h, r, 1.0, y, considered);
+    }
+
+    /// [`Self::try_update_considering`] for a measurement whose error lasts `spread` epochs
+    /// (every epoch within it measures the same error again): the gate and the record judge
+    /// the innovation by R, one measurement's noise, while the update takes R · `spread`, so
+    /// that those epochs together carry one measurement's information.
+    pub(super) fn try_update_spread<const M: usize>(
+        &mut self,
+        record: &mut AidRecord,
+        h: &SMatrix<f64, M, N>,
+        r: &SMatrix<f64, M, M>,
+        spread: f64,
+        y: &SVector<f64, M>,
+        considered: &[usize],
+    ) {
         for k in 0..M {
             record.innovation[k] = y[k];
         }
@@ -69,6 +85,17 @@ impl Filter {
             record.status = AidStatus::RejectedGate;
             return;
         }
+        let gain = if spread > 1.0 {
+            match eskf::innovation(&self.p, h, &(r * spread), y) {
+                Some((_, spread_gain)) => spread_gain,
+                None => {
+                    record.status = AidStatus::RejectedGate;
+                    return;
+                }
+            }
+        } else {
+            gain
+        };
         let dx = if self.heading_known || considered.contains(&(ATT + 2)) {
             eskf::update_considering(&mut self.p, &gain, y, considered)
         } else {
@@ -281,16 +308,25 @@ impl Filter {
         rec
     }
 
+    /// The compass over one epoch of `epoch_s`; `held`: the board is at rest with its attitude
+    /// held, where the field is tested (the disturbance shows on the timeline) but not used.
     pub(super) fn mag_heading(
         &mut self,
         t_s: f64,
         reference: &MagReference,
         field_world: &Vector3<f64>,
+        epoch_s: f64,
+        held: bool,
     ) -> AidRecord {
         let mut rec = AidRecord::idle(AidKind::MagHeading, t_s);
         rec.observation = (*field_world).into();
         match reference.check(field_world, &self.settings.mag) {
             MagCheck::Disturbed => rec.status = AidStatus::RejectedDisturbance,
+            // At rest the board sees the same field, distortion and all, every epoch: no news
+            // of the heading, which the hold keeps as it is (see `MagSettings::distortion_time_s`).
+            // The first seconds of each rest counted as news cost BROAD's trial 33 0.04° of
+            // inclination (0.62° → 0.66°, 0.5 s of each rest used).
+            MagCheck::Heading { .. } if held => {}
             MagCheck::Heading { error_rad } => {
                 // The azimuth of m̂ = (I − [δθ]×)·m moves by δθ_z − m_z·(m_x δθ_x + m_y δθ_y)/h²
                 // (h the horizontal part): a tilt error turns it too, by the dip's tangent.
@@ -301,9 +337,11 @@ impl Filter {
                 // update's 20° σ.
                 let mut h = SMatrix::<f64, 1, N>::zeros();
                 h[(0, ATT + 2)] = 1.0;
-                let r = SMatrix::<f64, 1, 1>::new(self.settings.mag.heading_sigma_rad.powi(2));
+                let ms = &self.settings.mag;
+                let r = SMatrix::<f64, 1, 1>::new(ms.heading_sigma_rad.powi(2));
+                let spread = (2.0 * ms.distortion_time_s / epoch_s.max(1e-6)).max(1.0);
                 let y = SVector::<f64, 1>::new(error_rad);
-                self.try_update_considering(&mut rec, &h, &r, &y, &SCALE_STATES);
+                self.try_update_spread(&mut rec, &h, &r, spread, &y, &SCALE_STATES);
             }
         }
         rec

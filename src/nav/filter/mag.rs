@@ -26,9 +26,21 @@ pub struct MagSettings {
     /// iron and indoor distortion after the tests above, 20° (chosen: a distortion that turns
     /// the horizontal field by 20° changes the norm by as little as 2 % when it lies in the
     /// horizontal plane, so the tests above let it through; indoors, near steel, such turns are
-    /// common. At 20° per epoch the compass still bounds the gyros' heading drift within a
-    /// minute — 50 updates a second — while one local distortion moves the heading little).
+    /// common. One such measurement per second of motion (`distortion_time_s`) still bounds
+    /// the gyros' heading drift — 20°/√60 ≈ 2.6° after a minute with nothing else — while
+    /// one local distortion moves the heading little).
     pub heading_sigma_rad: f64,
+    /// How long one distortion lasts while the board moves, s: 0.5 s. A distortion is a
+    /// property of the place and of the board's orientation (the steel nearby, the sensor's
+    /// own soft and hard iron residue turning with it), not of the instant: a hand moves a
+    /// board by centimetres and turns it by tens of degrees within half a second, and only
+    /// then does the field it sees err differently. Every epoch's heading within that time
+    /// is the same measurement again, so the filter spreads one measurement's information
+    /// over 2 × 0.5 s of epochs (its σ² times that many), as it does the plumb line's over
+    /// its low-pass; the χ² gate still judges each epoch by the one measurement's σ. At rest
+    /// the place and the orientation do not change at all: there the compass waits (the
+    /// attitude is held, so there is nothing for it to bound).
+    pub distortion_time_s: f64,
     /// The Earth's field is 22–67 µT everywhere (IGRF); a reference outside 15–100 µT is no
     /// Earth field and the magnetometer is not used at all.
     pub plausible_norm_ut: (f64, f64),
@@ -43,6 +55,7 @@ impl Default for MagSettings {
             norm_tolerance: 0.10,
             dip_tolerance_rad: 10f64.to_radians(),
             heading_sigma_rad: 20f64.to_radians(),
+            distortion_time_s: 0.5,
             plausible_norm_ut: (15.0, 100.0),
             min_horizontal_fraction: 0.15,
         }

@@ -877,7 +877,9 @@ impl Filter {
                 && let Some(reference) = self.mag_ref
             {
                 let field_world = e.mag_world / f64::from(e.mag_samples);
-                aids[AidKind::MagHeading.index()] = self.mag_heading(t_s, &reference, &field_world);
+                let held = e.rest && !e.turning;
+                aids[AidKind::MagHeading.index()] =
+                    self.mag_heading(t_s, &reference, &field_world, e.dt_s, held);
             }
             let gps_moving = self.gps.says_moving(t_s);
             let moving = gps_moving || self.moving_by_aided_velocity();

@@ -44,7 +44,7 @@ fn a_tilted_start_is_kept_as_tilt_and_the_heading_comes_from_the_compass() {
 }
 
 #[test]
-fn gravity_pulls_a_wrong_tilt_back_and_the_compass_a_wrong_heading() {
+fn gravity_pulls_a_wrong_tilt_back_and_the_compass_waits_at_rest() {
     let truth = EulerAngles::from_degrees(10.0, 5.0, 30.0).to_quaternion();
     let (mut f, mut t) = aligned(&truth, FilterSettings::for_unknown_imu());
     // Knock the estimate off by 3° of tilt and 10° of heading.
@@ -54,6 +54,7 @@ fn gravity_pulls_a_wrong_tilt_back_and_the_compass_a_wrong_heading() {
     f.p[(ATT, ATT)] = 0.1;
     f.p[(ATT + 1, ATT + 1)] = 0.1;
     f.p[(ATT + 2, ATT + 2)] = 0.1;
+    let heading_before_deg = f.solution().heading_error_rad(&truth).to_degrees();
     let mut ev = Vec::new();
     for _ in 0..3000 {
         f.process(&sample(t, &truth, Vector3::zeros()), &mut ev);
@@ -74,15 +75,94 @@ fn gravity_pulls_a_wrong_tilt_back_and_the_compass_a_wrong_heading() {
         .angle(&Vector3::z())
         .to_degrees();
     assert!(apparent < 0.01, "plumb line off by {apparent}°");
-    // The compass at 20° per epoch, 50 epochs a second: after 30 s its σ is about
-    // 20°/√1500 ≈ 0.5°, and the filter knows it.
+    // The compass sees the same field at every epoch of the rest: nothing new about the
+    // heading, which stays as the knock left it, but for the 0.3 s before the rest detector
+    // calls the board still (15 epochs at a gain of 0.1 / (0.1 + 0.12 · 50): about 2°).
+    let heading_deg = s.heading_error_rad(&truth).to_degrees();
+    assert!(
+        (heading_deg - heading_before_deg).abs() < 3.0,
+        "heading {heading_before_deg}° → {heading_deg}°"
+    );
+    let d = f.diagnostics();
+    assert!(d.at_rest && !d.mag_disturbed);
+    assert_eq!(d.aids[AidKind::MagHeading.index()].status, AidStatus::Idle);
+}
+
+/// A board turning at 20 °/s with its heading knocked off by 10°: the compass pulls it back,
+/// but one distortion lasts 2 × 0.5 s of epochs (`MagSettings::distortion_time_s`), so its
+/// σ is what one 20° measurement per second gives against the gyros' 2 % scale term
+/// (about 3.7°), not what 50 independent ones a second would (about 1.4°).
+#[test]
+fn the_compass_pulls_a_wrong_heading_back_in_motion_one_measurement_per_distortion() {
+    let start = EulerAngles::from_degrees(10.0, 5.0, 30.0).to_quaternion();
+    let (mut f, mut t) = aligned(&start, FilterSettings::for_unknown_imu());
+    f.world_from_body =
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 10f64.to_radians()) * f.world_from_body;
+    f.p[(ATT + 2, ATT + 2)] = 0.1;
+    let rate_rad_s = 20f64.to_radians();
+    // Turning about the world's vertical, the body rate is constant.
+    let body_rate = start.inverse() * Vector3::new(0.0, 0.0, rate_rad_s);
+    let (t0, mut truth) = (t, start);
+    let mut ev = Vec::new();
+    let mut accepted = 0;
+    for _ in 0..3000 {
+        truth = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), rate_rad_s * (t - t0)) * start;
+        f.process(&sample(t, &truth, body_rate), &mut ev);
+        let d = f.diagnostics();
+        if d.epoch && d.aids[AidKind::MagHeading.index()].status == AidStatus::Accepted {
+            accepted += 1;
+        }
+        t += 0.01;
+    }
+    assert!(accepted > 1000, "{accepted} compass epochs accepted");
+    let s = f.solution();
     let heading_deg = s.heading_error_rad(&truth).to_degrees().abs();
     let sigma_deg = s.sigma.unwrap().attitude_world_rad.z.to_degrees();
     assert!(
-        heading_deg < 3.0 * sigma_deg,
+        heading_deg < 2.0,
         "heading {heading_deg}° with σ {sigma_deg}°"
     );
-    assert!(sigma_deg < 0.8, "σ {sigma_deg}°");
+    assert!(
+        (2.5..6.0).contains(&sigma_deg),
+        "σ {sigma_deg}°: not one measurement per distortion"
+    );
+}
+
+/// The gate judges one epoch by one measurement's σ, not by the spread one: a field turned by
+/// 120° in the horizontal (the norm and dip unchanged) is refused — 4.2σ against the 20° of
+/// the measurement and the 20° of the heading at Initialize — though the spread σ, 20° × √50,
+/// would let it through.
+#[test]
+fn a_compass_turned_far_beyond_one_measurements_sigma_is_refused_by_the_gate() {
+    let start = UnitQuaternion::identity();
+    let (mut f, mut t) = aligned(&start, FilterSettings::for_unknown_imu());
+    let rate_rad_s = 20f64.to_radians();
+    let body_rate = Vector3::new(0.0, 0.0, rate_rad_s);
+    let (t0, mut truth) = (t, start);
+    let turned = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 120f64.to_radians());
+    let mut ev = Vec::new();
+    let mut gated = 0;
+    for _ in 0..500 {
+        truth = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), rate_rad_s * (t - t0)) * start;
+        let mut s = sample(t, &truth, body_rate);
+        s.mag_body_ut = s
+            .mag_body_ut
+            .map(|m| truth.inverse() * (turned * (truth * m)));
+        f.process(&s, &mut ev);
+        let d = f.diagnostics();
+        if d.epoch {
+            assert_ne!(
+                d.aids[AidKind::MagHeading.index()].status,
+                AidStatus::Accepted
+            );
+            gated +=
+                usize::from(d.aids[AidKind::MagHeading.index()].status == AidStatus::RejectedGate);
+        }
+        t += 0.01;
+    }
+    assert!(gated > 100, "{gated} epochs gated");
+    let heading_deg = f.solution().heading_error_rad(&truth).to_degrees().abs();
+    assert!(heading_deg < 1.0, "heading dragged by {heading_deg}°");
 }
 
 #[test]
