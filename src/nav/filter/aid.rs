@@ -64,8 +64,7 @@ impl AidKind {
 /// What became of a measurement.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum AidStatus {
-    /// Not measured this epoch (no magnetometer, the board not at rest, …), or nothing new
-    /// in it (the compass while the attitude is held at rest: the same field again).
+    /// Not measured this epoch (no magnetometer, the board not at rest, …).
     #[default]
     Idle,
     Accepted,

@@ -308,25 +308,18 @@ impl Filter {
         rec
     }
 
-    /// The compass over one epoch of `epoch_s`; `held`: the board is at rest with its attitude
-    /// held, where the field is tested (the disturbance shows on the timeline) but not used.
+    /// The compass over one epoch of `epoch_s`.
     pub(super) fn mag_heading(
         &mut self,
         t_s: f64,
         reference: &MagReference,
         field_world: &Vector3<f64>,
         epoch_s: f64,
-        held: bool,
     ) -> AidRecord {
         let mut rec = AidRecord::idle(AidKind::MagHeading, t_s);
         rec.observation = (*field_world).into();
         match reference.check(field_world, &self.settings.mag) {
             MagCheck::Disturbed => rec.status = AidStatus::RejectedDisturbance,
-            // At rest the board sees the same field, distortion and all, every epoch: no news
-            // of the heading, which the hold keeps as it is (see `MagSettings::distortion_time_s`).
-            // The first seconds of each rest counted as news cost BROAD's trial 33 0.04° of
-            // inclination (0.62° → 0.66°, 0.5 s of each rest used).
-            MagCheck::Heading { .. } if held => {}
             MagCheck::Heading { error_rad } => {
                 // The azimuth of m̂ = (I − [δθ]×)·m moves by δθ_z − m_z·(m_x δθ_x + m_y δθ_y)/h²
                 // (h the horizontal part): a tilt error turns it too, by the dip's tangent.

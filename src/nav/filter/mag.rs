@@ -37,9 +37,14 @@ pub struct MagSettings {
     /// then does the field it sees err differently. Every epoch's heading within that time
     /// is the same measurement again, so the filter spreads one measurement's information
     /// over 2 × 0.5 s of epochs (its σ² times that many), as it does the plumb line's over
-    /// its low-pass; the χ² gate still judges each epoch by the one measurement's σ. At rest
-    /// the place and the orientation do not change at all: there the compass waits (the
-    /// attitude is held, so there is nothing for it to bound).
+    /// its low-pass; the χ² gate still judges each epoch by the one measurement's σ.
+    /// At rest the place and the orientation do not change at all, and the compass could
+    /// wait; it does not, because the rest detector can be wrong about a rest and a compass
+    /// that waits through a long one leaves the heading's σ at Initialize's 20°, its gate
+    /// wide open when a disturbance comes (tried on BROAD: heading 1.08° → 0.96° with the
+    /// rest detector of today, which finds that IMU lying on a table at rest only now and
+    /// then, but 5.3° — trial 33's attached magnet taken for north, 23° — with one that finds
+    /// the whole of its first 40 s at rest; README, "BROAD").
     pub distortion_time_s: f64,
     /// The Earth's field is 22–67 µT everywhere (IGRF); a reference outside 15–100 µT is no
     /// Earth field and the magnetometer is not used at all.

@@ -877,9 +877,8 @@ impl Filter {
                 && let Some(reference) = self.mag_ref
             {
                 let field_world = e.mag_world / f64::from(e.mag_samples);
-                let held = e.rest && !e.turning;
                 aids[AidKind::MagHeading.index()] =
-                    self.mag_heading(t_s, &reference, &field_world, e.dt_s, held);
+                    self.mag_heading(t_s, &reference, &field_world, e.dt_s);
             }
             let gps_moving = self.gps.says_moving(t_s);
             let moving = gps_moving || self.moving_by_aided_velocity();

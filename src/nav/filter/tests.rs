@@ -44,7 +44,7 @@ fn a_tilted_start_is_kept_as_tilt_and_the_heading_comes_from_the_compass() {
 }
 
 #[test]
-fn gravity_pulls_a_wrong_tilt_back_and_the_compass_waits_at_rest() {
+fn gravity_pulls_a_wrong_tilt_back_and_the_compass_a_wrong_heading() {
     let truth = EulerAngles::from_degrees(10.0, 5.0, 30.0).to_quaternion();
     let (mut f, mut t) = aligned(&truth, FilterSettings::for_unknown_imu());
     // Knock the estimate off by 3° of tilt and 10° of heading.
@@ -54,7 +54,6 @@ fn gravity_pulls_a_wrong_tilt_back_and_the_compass_waits_at_rest() {
     f.p[(ATT, ATT)] = 0.1;
     f.p[(ATT + 1, ATT + 1)] = 0.1;
     f.p[(ATT + 2, ATT + 2)] = 0.1;
-    let heading_before_deg = f.solution().heading_error_rad(&truth).to_degrees();
     let mut ev = Vec::new();
     for _ in 0..3000 {
         f.process(&sample(t, &truth, Vector3::zeros()), &mut ev);
@@ -75,17 +74,17 @@ fn gravity_pulls_a_wrong_tilt_back_and_the_compass_waits_at_rest() {
         .angle(&Vector3::z())
         .to_degrees();
     assert!(apparent < 0.01, "plumb line off by {apparent}°");
-    // The compass sees the same field at every epoch of the rest: nothing new about the
-    // heading, which stays as the knock left it, but for the 0.3 s before the rest detector
-    // calls the board still (15 epochs at a gain of 0.1 / (0.1 + 0.12 · 50): about 2°).
-    let heading_deg = s.heading_error_rad(&truth).to_degrees();
+    // The compass at one 20° measurement per 2 × 0.5 s of epochs
+    // (`MagSettings::distortion_time_s`): after 30 s its σ is about 20°/√30 ≈ 3.7° — not the
+    // 0.5° that 50 independent measurements a second would claim — and the 10° error, weighed
+    // against the knock's σ of 18°, shrinks to 10° · 3.6²/18² ≈ 0.4°.
+    let heading_deg = s.heading_error_rad(&truth).to_degrees().abs();
+    let sigma_deg = s.sigma.unwrap().attitude_world_rad.z.to_degrees();
     assert!(
-        (heading_deg - heading_before_deg).abs() < 3.0,
-        "heading {heading_before_deg}° → {heading_deg}°"
+        heading_deg < 1.0,
+        "heading {heading_deg}° with σ {sigma_deg}°"
     );
-    let d = f.diagnostics();
-    assert!(d.at_rest && !d.mag_disturbed);
-    assert_eq!(d.aids[AidKind::MagHeading.index()].status, AidStatus::Idle);
+    assert!((2.5..5.0).contains(&sigma_deg), "σ {sigma_deg}°");
 }
 
 /// A board turning at 20 °/s with its heading knocked off by 10°: the compass pulls it back,
