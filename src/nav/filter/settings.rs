@@ -349,6 +349,20 @@ impl FilterSettings {
     /// quieter than that is a filtered or quantised log, not a better sensor.
     pub fn for_unknown_imu() -> Self {
         let g = STANDARD_GRAVITY_M_S2;
+        // The accelerometers' zero offset of a log: a few mg that no level Null removed (the
+        // Null of a log takes the gyros alone), a constant of the unit — and on it the
+        // in-run wander of 0.2 mg over 100 s. One Gauss–Markov term carries both when its σ
+        // is the offset's and its τ keeps the wander's initial slope 2σ²/τ: 100 s ·
+        // (5 / 0.2)² = 62 500 s. A term of 0.2 mg at 100 s (before session 17) told the
+        // filter that a 5 mg offset fades by itself: at rest, where a tilt and an offset are
+        // one measurement, their variances shrank together within a minute (the tilt's σ
+        // from 0.19° to 0.04° in 30 s) and each zero-velocity update then moved both along
+        // the direction nothing observes — a still log with white noise alone drifted by
+        // 0.1–0.2° of tilt in two minutes (the test
+        // `a_still_log_with_white_noise_alone_keeps_its_tilt`; 0.01–0.03° now).
+        let accel_offset_m_s2 = 5e-3 * g;
+        let accel_wander_m_s2 = 0.2e-3 * g;
+        let accel_wander_tau_s = 100.0;
         let bias = ProcessNoise {
             gyro_rad_s_rt_hz: 0.0,
             accel_m_s2_rt_hz: 0.0,
@@ -356,8 +370,8 @@ impl FilterSettings {
             gyro_bias_tau_s: 100.0,
             gyro_bias_fast_rad_s: nalgebra::Vector3::zeros(),
             gyro_bias_fast_tau_s: 1.0,
-            accel_bias_m_s2: 0.2e-3 * g,
-            accel_bias_tau_s: 100.0,
+            accel_bias_m_s2: accel_offset_m_s2,
+            accel_bias_tau_s: accel_wander_tau_s * (accel_offset_m_s2 / accel_wander_m_s2).powi(2),
         };
         let floor = ProcessNoise {
             gyro_rad_s_rt_hz: 0.004f64.to_radians(),
@@ -376,10 +390,10 @@ impl FilterSettings {
             declared_heading_sigma_rad: None,
             gps: GpsSettings::default(),
             stance: None,
-            // What a 1 s rest window leaves of the gyro offset (noise and the wander), and an
-            // accelerometer zero offset of a few mg that no level Null removed.
+            // What a 1 s rest window leaves of the gyro offset (noise and the wander), and the
+            // accelerometer zero offset above.
             initial_gyro_bias_rad_s: nalgebra::Vector3::repeat(0.05f64.to_radians()),
-            initial_accel_bias_m_s2: 5e-3 * g,
+            initial_accel_bias_m_s2: accel_offset_m_s2,
             // The scale and cross-axis states are off (σ 0: they stay zero and move nothing):
             // nothing says what the IMU of a log is, and its errors are left to the random
             // walk below. With the consumer datasheets' figures (2 % sensitivity, 1 %

@@ -834,3 +834,45 @@ fn the_reported_sigma_is_the_covariances_at_every_record() {
     }
     assert!(checked > 50_000, "{checked}");
 }
+
+/// A log of a still IMU whose only error is white noise (BROAD's consumer IMU: 0.06 m/s² and
+/// 0.1 °/s per sample at 286 Hz): two minutes at rest leave the tilt where the start's mean
+/// put it. At rest a tilt and an accelerometer offset are one measurement; with the offset's
+/// σ fading to the wander's by itself (a 0.2 mg term at 100 s beside a 5 mg prior) the
+/// filter learnt their split from nothing and walked them apart: 0.10°, 0.14° and 0.21° on
+/// these three seeds, against 0.01–0.03° now.
+#[test]
+fn a_still_log_with_white_noise_alone_keeps_its_tilt() {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, StandardNormal};
+    let truth = EulerAngles::from_degrees(0.8, -0.7, 30.0).to_quaternion();
+    let (accel_sigma_m_s2, gyro_sigma_rad_s) = (0.06, 0.1f64.to_radians());
+    let dt = 1.0 / 285.714;
+    for seed in 1..=3 {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        let mut noisy = |t: f64| {
+            let mut n = || -> f64 { StandardNormal.sample(&mut rng) };
+            let mut s = sample(t, &truth, Vector3::zeros());
+            s.accel_body_m_s2 += Vector3::new(n(), n(), n()) * accel_sigma_m_s2;
+            s.gyro_body_rad_s += Vector3::new(n(), n(), n()) * gyro_sigma_rad_s;
+            s
+        };
+        let mut f = Filter::new(FilterSettings::for_unknown_imu());
+        let mut ev = Vec::new();
+        let mut t = 0.0;
+        for _ in 0..286 {
+            f.process(&noisy(t), &mut ev);
+            t += dt;
+        }
+        f.initialize(None, &mut ev);
+        for _ in 0..286 * 120 {
+            f.process(&noisy(t), &mut ev);
+            t += dt;
+        }
+        let tilt_deg = f.solution().tilt_error_rad(&truth).to_degrees();
+        assert!(
+            tilt_deg < 0.05,
+            "seed {seed}: tilt {tilt_deg}° after two minutes"
+        );
+    }
+}
