@@ -41,7 +41,8 @@ pub struct MagSettings {
     /// At rest the place and the orientation do not change at all, and the compass could
     /// wait; it does not, because the rest detector can be wrong about a rest and a compass
     /// that waits through a long one leaves the heading's σ at Initialize's 20°, its gate
-    /// wide open when a disturbance comes (tried on BROAD: heading 1.08° → 0.96° with the
+    /// wide open when a disturbance comes (tried on BROAD, session 17, before the log's
+    /// accelerometer offset was made a constant: heading 1.08° → 0.96° with the
     /// rest detector of today, which finds that IMU lying on a table at rest only now and
     /// then, but 5.3° — trial 33's attached magnet taken for north, 23° — with one that finds
     /// the whole of its first 40 s at rest; README, "BROAD").

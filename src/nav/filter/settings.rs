@@ -355,8 +355,8 @@ impl FilterSettings {
         // is the offset's and its τ keeps the wander's initial slope 2σ²/τ: 100 s ·
         // (5 / 0.2)² = 62 500 s. A term of 0.2 mg at 100 s (before session 17) told the
         // filter that a 5 mg offset fades by itself: at rest, where a tilt and an offset are
-        // one measurement, their variances shrank together within a minute (the tilt's σ
-        // from 0.19° to 0.04° in 30 s) and each zero-velocity update then moved both along
+        // one measurement, their variances shrank together within a minute (a simulated still
+        // log: the tilt's σ from 0.19° to 0.04° in 30 s) and each zero-velocity update moved both along
         // the direction nothing observes — a still log with white noise alone drifted by
         // 0.1–0.2° of tilt in two minutes (the test
         // `a_still_log_with_white_noise_alone_keeps_its_tilt`; 0.01–0.03° now).
