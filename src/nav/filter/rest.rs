@@ -8,11 +8,25 @@
 //! pauses is not a board on a table. Requiring every sample of `min_still_s` to be quiet
 //! separates the two at the cost of declaring rest that much late.
 //!
-//! Besides the norm, the specific force *vector* must stay where it was when the still run
-//! began: a car pulling away at 1 m/s² changes |f| by only 0.05 m/s² (the acceleration is
+//! Besides the norm, the specific force *vector* must stay where it was during the still
+//! run: a car pulling away at 1 m/s² changes |f| by only 0.05 m/s² (the acceleration is
 //! horizontal, the norm grows with its square), so the norm test alone declares it at rest
 //! for its first second — and zero-velocity updates then read its growing speed as tilt
-//! (measured in the drive: 1.2° of pitch at every start).
+//! (measured in the drive: 1.2° of pitch at every start). Two tests against the run's mean
+//! (session 17): each sample, at the χ² equivalent of 4 σ for a three-axis distance; and the
+//! mean of the last 30 ms (the stance detector's window), whose noise is √n smaller, so a
+//! change that lasts is caught within tens of milliseconds. The test they replace took each
+//! sample against the run's *first* sample at 4 σ — a three-axis difference of two noisy
+//! samples — and failed about one still sample in 90 of BROAD's IMU; each failure made that
+//! outlier the next run's reference, so a board lying on a table was at rest 16–66 % of each
+//! second (the median still run 7 samples where 0.3 s needs 86) and its zero-rate, zero-velocity
+//! and hold came and went. Against it (`accuracy`, 20 seeds): the tilt at rest 0.094° →
+//! 0.093°, the drive's tilt 0.456° → 0.433° (`--nhc` 0.417° → 0.384°), its 30 s outage 42.0
+//! → 38.4 m and with `--nhc` 39.1 → 30.0 m; the heading drift at rest 0.008° → 0.017°, the
+//! drive's heading 0.938° → 0.950° (`--nhc` 0.467° → 0.482°), swing70 on calibrated units
+//! 0.504° → 0.512°; BROAD 0.65° / 1.09° → 0.65° / 1.10°; the walk unchanged. The per-sample
+//! test alone, at the run's mean, lost the drive (heading 1.03°, the outage 44 m): a car's
+//! gentle start hid under the larger threshold for longer.
 
 /// A slow turn under the rest detector's per-sample threshold: the mean rate over the last
 /// hold time (`RestSettings::min_still_s`). The per-sample test allows four σ of one sample's
@@ -86,7 +100,17 @@ pub struct RestSettings {
     pub min_still_s: f64,
     /// Per-sample σ of the rate norm's noise, rad/s (for [`TurnWindow`]).
     pub rate_sigma_rad_s: f64,
+    /// Largest distance of a still sample's specific force from the still run's mean, and
+    /// of the mean of the last [`Self::force_window_s`] from it (each against its own noise,
+    /// see [`RestDetector::update`]), m/s² for one sample.
+    pub max_force_change_m_s2: f64,
+    /// The span of the recent mean in the force test, s.
+    pub force_window_s: f64,
 }
+
+/// √ of the χ² quantile (three degrees of freedom) that a still sample exceeds as rarely as
+/// one axis exceeds 4 σ (6.3·10⁻⁵).
+const CHI2_3_AS_4_SIGMA: f64 = 4.69;
 
 impl RestSettings {
     /// Thresholds from the per-sample noise σ of the rate norm and of the specific force
@@ -101,6 +125,11 @@ impl RestSettings {
                 .max(0.02 * crate::consts::STANDARD_GRAVITY_M_S2),
             min_still_s: 0.3,
             rate_sigma_rad_s,
+            // The per-axis σ the norm test's threshold stands for (its floor included).
+            max_force_change_m_s2: (4.0 * accel_sigma_m_s2)
+                .max(0.02 * crate::consts::STANDARD_GRAVITY_M_S2)
+                * (CHI2_3_AS_4_SIGMA / 4.0),
+            force_window_s: 0.03,
         }
     }
 }
@@ -110,8 +139,12 @@ impl RestSettings {
 pub struct RestDetector {
     settings: RestSettings,
     still_since_s: Option<f64>,
-    /// The specific force when the still run began (body frame), m/s².
-    reference_force: Option<nalgebra::Vector3<f64>>,
+    /// The sum and count of the still run's specific forces (body frame), m/s².
+    run_sum: nalgebra::Vector3<f64>,
+    run_samples: u32,
+    /// (time, specific force) of the last `force_window_s`, and their sum.
+    recent: std::collections::VecDeque<(f64, nalgebra::Vector3<f64>)>,
+    recent_sum: nalgebra::Vector3<f64>,
 }
 
 impl RestDetector {
@@ -119,8 +152,46 @@ impl RestDetector {
         Self {
             settings,
             still_since_s: None,
-            reference_force: None,
+            run_sum: nalgebra::Vector3::zeros(),
+            run_samples: 0,
+            recent: std::collections::VecDeque::new(),
+            recent_sum: nalgebra::Vector3::zeros(),
         }
+    }
+
+    /// Start a new still run at this sample.
+    fn restart_run(&mut self, t_s: f64, force_m_s2: &nalgebra::Vector3<f64>) {
+        self.still_since_s = None;
+        self.run_sum = *force_m_s2;
+        self.run_samples = 1;
+        self.recent.clear();
+        self.recent.push_back((t_s, *force_m_s2));
+        self.recent_sum = *force_m_s2;
+    }
+
+    /// Whether the force stays where the still run has it: the sample, and the mean of the
+    /// last `force_window_s` with it, each within the threshold of the run's mean — scaled
+    /// by the noise of the difference, √(1/k + 1/n) per sample σ for a mean of k against
+    /// one of n (the run's own mean is noisy while it is short).
+    fn force_stays(&mut self, t_s: f64, force_m_s2: &nalgebra::Vector3<f64>) -> bool {
+        self.recent.push_back((t_s, *force_m_s2));
+        self.recent_sum += force_m_s2;
+        while let Some(&(t, f)) = self.recent.front() {
+            if t > t_s - self.settings.force_window_s {
+                break;
+            }
+            self.recent_sum -= f;
+            self.recent.pop_front();
+        }
+        if self.run_samples == 0 {
+            return true;
+        }
+        let n = f64::from(self.run_samples);
+        let run_mean = self.run_sum / n;
+        let k = self.recent.len() as f64;
+        let limit = self.settings.max_force_change_m_s2;
+        (force_m_s2 - run_mean).norm() < limit * (1.0 + 1.0 / n).sqrt()
+            && (self.recent_sum / k - run_mean).norm() < limit * (1.0 / k + 1.0 / n).sqrt()
     }
 
     pub fn settings(&self) -> &RestSettings {
@@ -135,17 +206,18 @@ impl RestDetector {
         rate_norm_rad_s: f64,
         force_m_s2: &nalgebra::Vector3<f64>,
     ) -> bool {
+        let force_stays = self.force_stays(t_s, force_m_s2);
         let s = &self.settings;
-        let reference = *self.reference_force.get_or_insert(*force_m_s2);
         let still = rate_norm_rad_s < s.max_rate_rad_s
             && (force_m_s2.norm() - crate::consts::STANDARD_GRAVITY_M_S2).abs()
                 < s.max_accel_deviation_m_s2
-            && (force_m_s2 - reference).norm() < s.max_accel_deviation_m_s2;
+            && force_stays;
         if !still {
-            self.still_since_s = None;
-            self.reference_force = Some(*force_m_s2);
+            self.restart_run(t_s, force_m_s2);
             return false;
         }
+        self.run_sum += force_m_s2;
+        self.run_samples += 1;
         let since = *self.still_since_s.get_or_insert(t_s);
         t_s - since >= s.min_still_s
     }
@@ -157,7 +229,10 @@ impl RestDetector {
 
     pub fn reset(&mut self) {
         self.still_since_s = None;
-        self.reference_force = None;
+        self.run_sum = nalgebra::Vector3::zeros();
+        self.run_samples = 0;
+        self.recent.clear();
+        self.recent_sum = nalgebra::Vector3::zeros();
     }
 }
 
@@ -169,6 +244,34 @@ mod tests {
 
     fn up(f: f64) -> Vector3<f64> {
         Vector3::new(0.0, 0.0, f)
+    }
+
+    /// A board on a table whose accelerometers read white noise of σ per axis (BROAD's IMU,
+    /// 286 Hz): at rest nearly throughout once the hold time has passed (98.5 %: each of the
+    /// tests' rare crossings costs a hold time). The force test against the run's first
+    /// sample at 4 σ restarted the run at every outlier: 20.5 % of these samples at rest.
+    #[test]
+    fn a_noisy_board_on_a_table_is_at_rest_throughout() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, StandardNormal};
+        let sigma_m_s2 = 0.06;
+        let mut d = RestDetector::new(RestSettings::from_noise(0.001, sigma_m_s2));
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let mut n = || -> f64 { StandardNormal.sample(&mut rng) };
+        let dt = 1.0 / 285.714;
+        let samples = 286 * 20;
+        let at_rest = (0..samples)
+            .filter(|&k| {
+                let noise = Vector3::new(n(), n(), n()) * sigma_m_s2;
+                d.update(k as f64 * dt, 0.0, &(up(G) + noise)) && k >= 100
+            })
+            .count();
+        let fraction = at_rest as f64 / (samples - 100) as f64;
+        assert!(
+            fraction > 0.95,
+            "at rest {:.1} % of the time",
+            100.0 * fraction
+        );
     }
 
     #[test]
