@@ -86,8 +86,8 @@ impl Filter {
             return;
         }
         let gain = if spread > 1.0 {
-            match eskf::innovation(&self.p, h, &(r * spread), y) {
-                Some((_, spread_gain)) => spread_gain,
+            match gain.with_extra_noise(&(r * (spread - 1.0))) {
+                Some(spread_gain) => spread_gain,
                 None => {
                     record.status = AidStatus::RejectedGate;
                     return;
@@ -301,6 +301,9 @@ impl Filter {
         // same data 2τ/epoch times. Spreading its information over those epochs (R times
         // 2τ/epoch) keeps the filter's confidence what one independent measurement per 2τ
         // would give, while the correction follows every epoch.
+        // Unlike the compass (`try_update_spread`), the gate here takes the spread R too: a
+        // hand's low-passed acceleration beyond one window's 4σ still carries the tilt (gated
+        // on the undiluted R, BROAD's trial 16 went 0.58° → 0.63°, session 17).
         let dilution = (2.0 * tau / epoch_s.max(1e-6)).max(1.0);
         let r = Matrix3::identity() * (sigma2 * dilution);
         let y = f_world - up;

@@ -390,6 +390,20 @@ pub struct Gain<const M: usize> {
     s_inv: SMatrix<f64, M, M>,
 }
 
+impl<const M: usize> Gain<M> {
+    /// The same H and P with R grown by `extra_r` (a measurement whose information is spread
+    /// over several epochs): H P kept, S and S⁻¹ anew.
+    pub fn with_extra_noise(&self, extra_r: &SMatrix<f64, M, M>) -> Option<Self> {
+        let s = self.s + extra_r;
+        let s_inv = s.try_inverse()?;
+        Some(Self {
+            hp: self.hp,
+            s,
+            s_inv,
+        })
+    }
+}
+
 /// Innovation statistics of `y` under `h` and `r` (no state change), and what its update
 /// needs.
 pub fn innovation<const M: usize>(

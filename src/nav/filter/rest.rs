@@ -28,6 +28,46 @@
 //! test alone, at the run's mean, lost the drive (heading 1.03°, the outage 44 m): a car's
 //! gentle start hid under the larger threshold for longer.
 
+/// The samples of the last `span_s` (time, vector) and their running sum: the window both
+/// the turn test and the rest detector's force test take a mean over.
+#[derive(Debug, Clone, Default)]
+struct WindowSum {
+    span_s: f64,
+    samples: std::collections::VecDeque<(f64, nalgebra::Vector3<f64>)>,
+    sum: nalgebra::Vector3<f64>,
+}
+
+impl WindowSum {
+    fn new(span_s: f64) -> Self {
+        Self {
+            span_s,
+            ..Self::default()
+        }
+    }
+
+    /// Add the sample at `t_s` and drop those older than the span.
+    fn add(&mut self, t_s: f64, v: &nalgebra::Vector3<f64>) {
+        self.samples.push_back((t_s, *v));
+        self.sum += v;
+        while let Some(&(t, old)) = self.samples.front() {
+            if t > t_s - self.span_s {
+                break;
+            }
+            self.sum -= old;
+            self.samples.pop_front();
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    fn clear(&mut self) {
+        self.samples.clear();
+        self.sum = nalgebra::Vector3::zeros();
+    }
+}
+
 /// A slow turn under the rest detector's per-sample threshold: the mean rate over the last
 /// hold time (`RestSettings::min_still_s`). The per-sample test allows four σ of one sample's
 /// noise (3.6 °/s on the seed's ENC03 at 300 Hz) — a turn that starts smoothly stays below it
@@ -42,50 +82,38 @@
 /// still right (tried as part of the flag: the walk without `--stance` 4.6 % → 114 %).
 #[derive(Debug, Clone, Default)]
 pub struct TurnWindow {
-    span_s: f64,
     /// Per-sample σ of the rate norm's noise, rad/s.
     rate_sigma_rad_s: f64,
-    /// (time, bias-corrected rate) of the samples of the last `span_s`, and their sum.
-    samples: std::collections::VecDeque<(f64, nalgebra::Vector3<f64>)>,
-    sum: nalgebra::Vector3<f64>,
+    /// The bias-corrected rates of the last hold time.
+    window: WindowSum,
 }
 
 impl TurnWindow {
     pub fn new(settings: &RestSettings) -> Self {
         Self {
-            span_s: settings.min_still_s,
             rate_sigma_rad_s: settings.rate_sigma_rad_s,
-            ..Self::default()
+            window: WindowSum::new(settings.min_still_s),
         }
     }
 
     /// One sample's bias-corrected rate (body frame), rad/s, into the window.
     pub fn add(&mut self, t_s: f64, rate_rad_s: &nalgebra::Vector3<f64>) {
-        self.samples.push_back((t_s, *rate_rad_s));
-        self.sum += rate_rad_s;
-        while let Some(&(t, r)) = self.samples.front() {
-            if t > t_s - self.span_s {
-                break;
-            }
-            self.sum -= r;
-            self.samples.pop_front();
-        }
+        self.window.add(t_s, rate_rad_s);
     }
 
     /// Whether the window's mean rate says the board turns, given the bias estimate's σ (the
     /// norm of its per-axis σ), rad/s. False for an empty window.
     pub fn turning(&self, bias_sigma_rad_s: f64) -> bool {
-        if self.samples.is_empty() {
+        if self.window.len() == 0 {
             return false;
         }
-        let n = self.samples.len() as f64;
+        let n = self.window.len() as f64;
         let allowed = 4.0 * (self.rate_sigma_rad_s.powi(2) / n + bias_sigma_rad_s.powi(2)).sqrt();
-        (self.sum / n).norm() >= allowed
+        (self.window.sum / n).norm() >= allowed
     }
 
     pub fn reset(&mut self) {
-        self.samples.clear();
-        self.sum = nalgebra::Vector3::zeros();
+        self.window.clear();
     }
 }
 
@@ -142,20 +170,18 @@ pub struct RestDetector {
     /// The sum and count of the still run's specific forces (body frame), m/s².
     run_sum: nalgebra::Vector3<f64>,
     run_samples: u32,
-    /// (time, specific force) of the last `force_window_s`, and their sum.
-    recent: std::collections::VecDeque<(f64, nalgebra::Vector3<f64>)>,
-    recent_sum: nalgebra::Vector3<f64>,
+    /// The specific forces of the last `force_window_s`.
+    recent: WindowSum,
 }
 
 impl RestDetector {
     pub fn new(settings: RestSettings) -> Self {
         Self {
-            settings,
             still_since_s: None,
             run_sum: nalgebra::Vector3::zeros(),
             run_samples: 0,
-            recent: std::collections::VecDeque::new(),
-            recent_sum: nalgebra::Vector3::zeros(),
+            recent: WindowSum::new(settings.force_window_s),
+            settings,
         }
     }
 
@@ -165,8 +191,7 @@ impl RestDetector {
         self.run_sum = *force_m_s2;
         self.run_samples = 1;
         self.recent.clear();
-        self.recent.push_back((t_s, *force_m_s2));
-        self.recent_sum = *force_m_s2;
+        self.recent.add(t_s, force_m_s2);
     }
 
     /// Whether the force stays where the still run has it: the sample, and the mean of the
@@ -174,15 +199,7 @@ impl RestDetector {
     /// by the noise of the difference, √(1/k + 1/n) per sample σ for a mean of k against
     /// one of n (the run's own mean is noisy while it is short).
     fn force_stays(&mut self, t_s: f64, force_m_s2: &nalgebra::Vector3<f64>) -> bool {
-        self.recent.push_back((t_s, *force_m_s2));
-        self.recent_sum += force_m_s2;
-        while let Some(&(t, f)) = self.recent.front() {
-            if t > t_s - self.settings.force_window_s {
-                break;
-            }
-            self.recent_sum -= f;
-            self.recent.pop_front();
-        }
+        self.recent.add(t_s, force_m_s2);
         if self.run_samples == 0 {
             return true;
         }
@@ -191,7 +208,7 @@ impl RestDetector {
         let k = self.recent.len() as f64;
         let limit = self.settings.max_force_change_m_s2;
         (force_m_s2 - run_mean).norm() < limit * (1.0 + 1.0 / n).sqrt()
-            && (self.recent_sum / k - run_mean).norm() < limit * (1.0 / k + 1.0 / n).sqrt()
+            && (self.recent.sum / k - run_mean).norm() < limit * (1.0 / k + 1.0 / n).sqrt()
     }
 
     pub fn settings(&self) -> &RestSettings {
@@ -232,7 +249,6 @@ impl RestDetector {
         self.run_sum = nalgebra::Vector3::zeros();
         self.run_samples = 0;
         self.recent.clear();
-        self.recent_sum = nalgebra::Vector3::zeros();
     }
 }
 
