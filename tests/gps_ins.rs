@@ -24,7 +24,7 @@ fn the_drive_with_gps_holds_its_position_below_the_gps_noise() {
     assert!(pos <= 1.5, "position RMS {pos:.2} m");
     assert!(lev > 20.0 * pos, "the levelling, without GPS: {lev:.1} m");
     assert!(heading <= 1.2, "heading RMS {heading:.2}°");
-    assert!(tilt <= 0.55, "tilt RMS {tilt:.2}° (today 0.43°)");
+    assert!(tilt <= 0.5, "tilt RMS {tilt:.2}° (0.38° over 20 seeds)");
 }
 
 #[test]

@@ -832,7 +832,26 @@ impl Filter {
         // gyro biases within 2σ 54 → 49 of 60 (README, "consistency").
         let noise_turn_rad = 3.0 * self.noise.gyro_rad_s_rt_hz * (3.0 * e.dt_s).sqrt();
         let turned_rad = (e.turn_rad.norm() - noise_turn_rad).max(0.0);
-        let scale_var = self.settings.gyro_scale_sigma.powi(2) * turned_rad;
+        // In a run with GPS the term is what the parts' nonlinearity does at the rate turned
+        // (0.0125 % of a car's 15 °/s on the ENC03, not its 5 % at the rail): the full figure
+        // gave each of the drive's 90° turns ~3° of tilt σ, and each fix's velocity, noisy at
+        // 0.1 m/s, then pulled the tilt about (0.8° at one fix in a turn, seed 2). Measured
+        // (`accuracy`, 20 seeds): the drive's tilt 0.433° → 0.377°, heading 0.950° → 0.841°,
+        // with `--nhc` 0.384° / 0.482° → 0.345° / 0.305°, the 30 s outage 38.4 → 36.4 m.
+        // Without GPS the full figure stays at every rate: there it also stands for what the
+        // model leaves out and only the plumb line can pull back — the bias that the zero-rate
+        // updates learn from the first tenths of a degree per second of a motion that starts
+        // below the rest detector's thresholds (circle70: 0.23 °/s, four times its σ, 1 s into
+        // the circling), which the plumb line corrects only within a σ that admits the tilt it
+        // leaves. At the rate turned, circle70 went 0.980° → 1.607°, swing70 0.656° → 0.900°,
+        // the foot walk 0.331 % → 0.490 %; with GPS the velocity fixes see such a tilt.
+        let scale_var = match self.settings.gyro_nonlinearity {
+            Some(nl) if self.gps.position_set => {
+                let counted = turned_rad / e.turn_rad.norm().max(f64::MIN_POSITIVE);
+                nl.turn_variance(&e.turn_rad, e.dt_s, counted)
+            }
+            _ => self.settings.gyro_scale_sigma.powi(2) * turned_rad,
+        };
         for k in 0..3 {
             self.p[(ATT + k, ATT + k)] += scale_var;
         }

@@ -7,6 +7,7 @@ use super::eskf::ProcessNoise;
 use super::mag::MagSettings;
 use crate::board::{ACCEL_CHANNELS, BoardDescription, CHANNELS, GYRO_CHANNELS, PartKind};
 use crate::consts::STANDARD_GRAVITY_M_S2;
+use nalgebra::Vector3;
 
 /// Where the white-noise figures come from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -179,8 +180,13 @@ pub struct FilterSettings {
     /// nonlinearity, whose share of a rate changes with the rate. It is constant over a turn,
     /// not white noise, so it enters the covariance as a random walk in the angle turned with
     /// a 1 rad correlation: variance σ²·|Δθ|·1 rad per interval, which over a turn of 1 rad
-    /// gives the (σ·Δθ)² of a constant error.
+    /// gives the (σ·Δθ)² of a constant error. This figure holds at every rate; in a run with
+    /// GPS, where the board's parts are known, [`Self::gyro_nonlinearity`] replaces it (why:
+    /// `Filter::close_epoch`).
     pub gyro_scale_sigma: f64,
+    /// The gyros' nonlinearity as the parts have it, for the term above at the rate turned
+    /// (None: the parts are not known, as for a log).
+    pub gyro_nonlinearity: Option<GyroNonlinearity>,
     /// The accelerometers' scale error that the linear states A do not model, fraction: the
     /// nonlinearity (for a log without a board file, whose A is off, their whole sensitivity
     /// and cross-axis uncertainty). Like the gyros' term, a random walk in the velocity change
@@ -201,6 +207,32 @@ pub struct FilterSettings {
 
 /// RMS of a sensitivity error drawn evenly from the part's range (about zero, as the filter
 /// starts from E = 0): √((lo² + lo·hi + hi²)/3).
+/// Each body axis's gyro nonlinearity: a compressive cubic whose deviation reaches
+/// `fraction_of_full_scale` · FS at full scale (the datasheet's "% FS"; the simulator's shape,
+/// `source::sim::errors`), so at a rate ω its share of the rate is fraction · (ω / FS)² — 5 %
+/// at the ENC03's 300 °/s rail, 0.0125 % at a car's 15 °/s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GyroNonlinearity {
+    pub fraction_of_full_scale: [f64; 3],
+    pub full_scale_rad_s: [f64; 3],
+}
+
+impl GyroNonlinearity {
+    /// The attitude variance, rad² per axis, that a turn `turn_body_rad` (body frame, the
+    /// epoch's angle turned per axis) over `dt_s` leaves: per axis the random walk of the
+    /// scale-error term with the relative error this axis has at its mean rate, over the
+    /// part of its angle that `counted` (0–1, what the noise does not explain) keeps.
+    pub fn turn_variance(&self, turn_body_rad: &Vector3<f64>, dt_s: f64, counted: f64) -> f64 {
+        (0..3)
+            .map(|k| {
+                let turned_rad = turn_body_rad[k].abs();
+                let u = (turned_rad / dt_s.max(1e-9) / self.full_scale_rad_s[k]).min(1.0);
+                (self.fraction_of_full_scale[k] * u * u).powi(2) * turned_rad * counted
+            })
+            .sum()
+    }
+}
+
 fn sensitivity_rms(p: &crate::board::PartErrors) -> f64 {
     let (lo, hi) = p.sensitivity_error_range;
     ((lo * lo + lo * hi + hi * hi) / 3.0).sqrt()
@@ -319,6 +351,10 @@ impl FilterSettings {
                 .map(|p| cross_axis_rms(p, board.board_misalignment_rad))
                 .into(),
             gyro_scale_sigma: worst(g, &|p| p.nonlinearity),
+            gyro_nonlinearity: Some(GyroNonlinearity {
+                fraction_of_full_scale: gyro_parts.map(|p| p.nonlinearity),
+                full_scale_rad_s: gyro_parts.map(|p| p.full_scale_si.unwrap_or(f64::INFINITY)),
+            }),
             // The accelerometers the same way: their sensitivity error and the tilts of their
             // axes are the states A's, the random walk keeps the nonlinearity. (With the old
             // random walk of all three kept beside A — 3.8 % on the seed's board — the foot
@@ -408,6 +444,7 @@ impl FilterSettings {
             // Consumer gyros: ±1–3 % sensitivity tolerance after factory trim (the datasheets
             // above); 2 %.
             gyro_scale_sigma: 0.02,
+            gyro_nonlinearity: None,
             // Consumer accelerometers: ±1–3 % sensitivity and ±1–2 % cross-axis; 2 %.
             accel_scale_sigma: 0.02,
             // Digital MEMS IMUs (the logs and serial devices this is for) output each sample
@@ -423,6 +460,41 @@ impl FilterSettings {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_nonlinearity_term_is_the_full_figure_at_the_rail_and_a_trace_of_it_at_a_cars_rate() {
+        // The seed's board: the ENC03 (5 % of 300 °/s) on x and y, the ENV05 (0.5 % of 80 °/s)
+        // on z, each axis turning at `rate` for one 20 ms epoch.
+        let nl = GyroNonlinearity {
+            fraction_of_full_scale: [0.05, 0.05, 0.005],
+            full_scale_rad_s: [300f64.to_radians(), 300f64.to_radians(), 80f64.to_radians()],
+        };
+        let dt = 0.02;
+        let on_axis = |k: usize, rate_deg_s: f64| {
+            let mut turn = Vector3::zeros();
+            turn[k] = rate_deg_s.to_radians() * dt;
+            (nl.turn_variance(&turn, dt, 1.0), turn[k])
+        };
+        // At the rail: the datasheet's figure, σ²·|Δθ| as the rate-blind term has it.
+        let (v, turned) = on_axis(0, 300.0);
+        assert!((v - 0.05f64.powi(2) * turned).abs() < 1e-12 * v);
+        // Beyond it the sensor saturates: no more than the figure.
+        let (v, turned) = on_axis(1, 600.0);
+        assert!(v <= 0.05f64.powi(2) * turned * (1.0 + 1e-12));
+        // A car's turn at 15 °/s: (5 % · (15/300)²)² — a 400th of the share at the rail.
+        let (v, turned) = on_axis(0, 15.0);
+        let share = 0.05 * (15.0f64 / 300.0).powi(2);
+        assert!((v - share.powi(2) * turned).abs() < 1e-12 * v);
+        assert!((share - 1.25e-4).abs() < 1e-12);
+        // Each axis by its own part: 15 °/s on the ENV05 is 0.005 · (15/80)² of the rate.
+        let (v, turned) = on_axis(2, 15.0);
+        assert!((v - (0.005 * (15.0f64 / 80.0).powi(2)).powi(2) * turned).abs() < 1e-12 * v);
+        // What the noise explains is not counted.
+        let turn = Vector3::new(1.0, 0.5, 0.2) * dt;
+        let full = nl.turn_variance(&turn, dt, 1.0);
+        assert!((nl.turn_variance(&turn, dt, 0.25) - 0.25 * full).abs() < 1e-15);
+        assert_eq!(nl.turn_variance(&Vector3::zeros(), dt, 1.0), 0.0);
+    }
 
     #[test]
     fn a_flicker_band_splits_into_a_fast_and_a_slow_half_that_keep_its_variance_and_slope() {
