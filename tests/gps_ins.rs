@@ -1,7 +1,8 @@
 //! The GPS/INS end to end (issue 11, item 10): the built-in car drive on the seed's board with
 //! 1 Hz, 3 m GPS, over a few seeds, holding the bars the `accuracy` report measures over 20
 //! (README, "GPS/INS"): position RMS ≤ 1.5 m, heading RMS ≤ 1°, the outage's error after 10 s
-//! ≤ 10 m. The tilt RMS and the 30 s outage miss their targets (0.3°, 30 m); they are held
+//! ≤ 10 m. The tilt RMS misses its target (0.3°) and the 30 s outage's (30 m) is out of reach
+//! (README, "GPS/INS": below the floor of any estimator told the velocity); they are held
 //! at today's level so that a change that makes them worse shows.
 
 use lowcost_ins::accuracy::drive;
@@ -36,7 +37,7 @@ fn an_outage_is_bridged_for_ten_seconds() {
     assert!(after_10 <= 10.0, "after 10 s: {after_10:.1} m");
     assert!(
         after_30 <= 60.0,
-        "after 30 s: {after_30:.1} m (today ≈ 46 m)"
+        "after 30 s: {after_30:.1} m (its median over 20 seeds 22 m)"
     );
 }
 

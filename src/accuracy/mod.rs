@@ -452,7 +452,10 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
     // The tilt's floor on this drive (see `floor`): what the bias wander and the gyros' noise
     // leave to an estimator that knew the velocity exactly, and the gyros' bias wherever the
     // car does not turn — the non-holonomic constraint, a velocity aid, cannot go below it.
-    let (tilt_floor_deg, tilt_matched_deg) = {
+    // The same estimators give the outage its floors: what the drive before it leaves unknown
+    // of the tilt and the accelerometers' terms, and their wander in it (p95 of the
+    // horizontal error at each read-out).
+    let (tilt_floor_deg, tilt_matched_deg, outage_exact_m, outage_matched_m) = {
         let scenario =
             Scenario::builtin("drive").ok_or_else(|| anyhow!("no built-in scenario drive"))?;
         let filter = FilterSettings::from_board(board);
@@ -462,13 +465,29 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         let from_s = drive::initialize_s(&scenario) + drive::SETTLE_S;
         let own = floor::TiltAids::gps(
             crate::nav::gps::VELOCITY_SIGMA_M_S,
+            drive::GPS_NOISE_M,
             1.0 / drive::GPS_RATE_HZ,
             filter.noise.bias_figures().gyro_rad_s_rt_hz,
+            (filter.zero_velocity_sigma_m_s, 1.0 / filter.epoch_hz),
         );
-        let tilt = |aids| {
-            floor::tilt_rms_rad(&scenario, &gyros, &accels, aids, heading, from_s).to_degrees()
+        let along = |aids, outage| {
+            floor::Floor::along(&scenario, &gyros, &accels, aids, heading, from_s, outage)
         };
-        (tilt(floor::TiltAids::PERFECT), tilt(own))
+        let outage = Some((drive::OUTAGE_S, &drive::OUTAGE_READ_S[..]));
+        let quantiles = |f: floor::Floor| -> Vec<[f64; 2]> {
+            f.outage_horizontal_m2
+                .iter()
+                .map(|cov| [0.95, 0.5].map(|q| floor::horizontal_quantile_m(cov, q)))
+                .collect()
+        };
+        (
+            along(floor::TiltAids::PERFECT, None)
+                .tilt_rms_rad
+                .to_degrees(),
+            along(own, None).tilt_rms_rad.to_degrees(),
+            quantiles(along(floor::TiltAids::PERFECT, outage)),
+            quantiles(along(own, outage)),
+        )
     };
     let readouts: [(&str, Readout, &str, f64, Option<f64>); 3] = [
         (
@@ -497,7 +516,7 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         }
     }
     outln!(
-        "  floor of the tilt RMS on this drive (the bias wander and white noise of the board file, the gyros' scale and alignment known): {tilt_floor_deg:.3}° for any estimator (the velocity exact at every instant, the gyros' bias wherever the car does not turn); {tilt_matched_deg:.3}° for one with the filter's own aids (the GPS velocity, zero rate on the straights with the gyros' noise) and an exact model of those errors"
+        "  floor of the tilt RMS on this drive (the bias wander and white noise of the board file, the gyros' scale and alignment known): {tilt_floor_deg:.3}° for any estimator (the velocity exact at every instant, the gyros' bias wherever the car does not turn); {tilt_matched_deg:.3}° for one with the filter's own aids (the GPS position and velocity, zero rate on the straights with the gyros' noise, zero velocity at rest) and an exact model of those errors"
     )?;
     // The scale states of the filter: how well the drive's turns taught them, and whether
     // their σ tells the truth (the same binomial reading as the gyro biases at rest).
@@ -549,27 +568,30 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         .max_by(|a, b| a.bias_instability_si.total_cmp(&b.bias_instability_si))
         .expect("three accelerometers");
     let floor_sigma = floor::outage_position_sigma_m(&accel, &drive::OUTAGE_READ_S);
-    for (name, nhc, targets, per_sigma) in [
-        (
-            "inertial only",
-            false,
-            [10.0, 30.0],
-            floor::HORIZONTAL_P95_PER_SIGMA,
-        ),
-        (
-            "with the non-holonomic constraint",
-            true,
-            [10.0, 15.0],
-            floor::ALONG_AXIS_P95_PER_SIGMA,
-        ),
-    ] {
+    // Inertial only, the target is judged against the higher floor of the two: the velocity
+    // known exactly before the outage leaves more than the wander with the attitude known,
+    // since no aid of the drive gives the attitude. With the constraint, against the wander
+    // along the track.
+    let floors: [[f64; 2]; 2] = [
+        [0, 1]
+            .map(|k| (floor_sigma[k] * floor::HORIZONTAL_P95_PER_SIGMA).max(outage_exact_m[k][0])),
+        [0, 1].map(|k| floor_sigma[k] * floor::ALONG_AXIS_P95_PER_SIGMA),
+    ];
+    let mut medians = [[f64::NAN; 2]; 2];
+    for (i, (name, nhc, targets)) in [
+        ("inertial only", false, [10.0, 30.0]),
+        ("with the non-holonomic constraint", true, [10.0, 15.0]),
+    ]
+    .into_iter()
+    .enumerate()
+    {
         let runs = drive::over_seeds(board, seeds, true, nhc)?;
         let at = |k: usize| runs.iter().map(|r| r.outage_error_m[k]).collect::<Vec<_>>();
         let cells: Vec<String> = (0..2)
             .map(|k| {
                 let p95 = drive::percentile(at(k), 95.0);
-                let judged =
-                    verdict_above_floor(p95 <= targets[k], targets[k], floor_sigma[k] * per_sigma);
+                medians[i][k] = drive::percentile(at(k), 50.0);
+                let judged = verdict_above_floor(p95 <= targets[k], targets[k], floors[i][k]);
                 format!(
                     "after {:.0} s {p95:.1} m [{:.1}] (≤ {} m: {judged})",
                     drive::OUTAGE_READ_S[k].round(),
@@ -593,6 +615,23 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         floor_sigma[0] * floor::ALONG_AXIS_P95_PER_SIGMA,
         floor_sigma[1] * floor::ALONG_AXIS_P95_PER_SIGMA,
     )?;
+    if let ([exact_10, exact_30], [own_10, own_30]) = (&outage_exact_m[..], &outage_matched_m[..]) {
+        let [read_10, read_30] = drive::OUTAGE_READ_S.map(f64::round);
+        outln!(
+            "  floor of an estimator told the velocity exactly before the outage (and the gyros' bias where the car does not turn), the attitude not: after {read_10:.0} s {:.1} m, after {read_30:.0} s {:.1} m",
+            exact_10[0],
+            exact_30[0]
+        )?;
+        outln!(
+            "  with the filter's own aids (GPS position and velocity, zero rate on the straights, zero velocity at rest) and an exact model of the wander and noise: after {read_10:.0} s {:.1} m, after {read_30:.0} s {:.1} m; its median {:.1} m, {:.1} m (the filter's over the seeds {:.1} m, {:.1} m)",
+            own_10[0],
+            own_30[0],
+            own_10[1],
+            own_30[1],
+            medians[0][0],
+            medians[0][1]
+        )?;
+    }
     let (lo, hi) = nees_bounds(n, 3);
     outln!(
         "\nposition and velocity NEES in the drive, mean over the seeds (95 % bounds: {lo:.2}–{hi:.2})"
