@@ -348,7 +348,7 @@ pub fn report(
         attitude_report(&base, &board, &seeds)?;
     }
     if matches!(part, AccuracyPart::All | AccuracyPart::Gps) {
-        gps_report(&board, &seeds)?;
+        gps_report(&base, &board, &seeds)?;
     }
     if matches!(part, AccuracyPart::All | AccuracyPart::Walk) {
         walk_report(&seeds)?;
@@ -434,8 +434,24 @@ fn walk_report(seeds: &[u64]) -> Result<()> {
     Ok(())
 }
 
+/// The drive on each unit after calibrating it as a user would (as [`dynamic_fitted`]).
+fn drive_fitted(base: &crate::app::Board, seeds: &[u64]) -> Result<Vec<drive::DriveResult>> {
+    crate::drift::in_parallel(seeds, |s| {
+        let unit = Arc::new(
+            crate::calibrate::check::calibrate_motion(base, s)?
+                .board
+                .description,
+        );
+        drive::run(&unit, s, false, false)
+    })
+}
+
 /// The GPS/INS part: the car drive (see [`drive`]).
-fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
+fn gps_report(
+    base: &crate::app::Board,
+    board: &Arc<BoardDescription>,
+    seeds: &[u64],
+) -> Result<()> {
     let n = seeds.len();
     outln!(
         "\ncar drive (drive), {} Hz GPS with {} m white noise, from {} s after Initialize   filter              levelling              target",
@@ -506,9 +522,16 @@ fn gps_report(board: &Arc<BoardDescription>, seeds: &[u64]) -> Result<()> {
         ),
         ("heading RMS", |r| r.heading_rms_deg, "°", 1.0, None),
     ];
-    for (indent, runs) in [("", &runs), ("  ", &with_nhc)] {
-        if !indent.is_empty() {
+    // What the drive misses by is the sensors' scale and alignment (the filter's states E and
+    // A learn little of them from a drive): the same drive on each unit calibrated first.
+    let fitted = drive_fitted(base, seeds)?;
+    for (indent, runs) in [("", &runs), ("  ", &with_nhc), ("  ", &fitted)] {
+        if std::ptr::eq(runs, &with_nhc) {
             outln!("  with the non-holonomic constraint (--nhc on):")?;
+        } else if std::ptr::eq(runs, &fitted) {
+            outln!(
+                "  each unit calibrated first (`calibrate accel` on its multipos run, `calibrate gyro` on its turntable run):"
+            )?;
         }
         for (name, pick, unit, target, floor) in readouts {
             let v = [0, 1].map(|k| runs.iter().map(|r| pick(r)[k]).collect::<Vec<_>>());
