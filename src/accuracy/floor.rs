@@ -20,7 +20,7 @@
 //! error's 95th percentile is σ·√(−2 ln 0.05) (a Rayleigh distribution); along one axis — the
 //! track of a car on a straight, which the non-holonomic constraint does not see — 1.96 σ.
 //!
-//! The same reasoning gives the floor of the tilt in a GPS-aided run ([`tilt_rms_rad`]):
+//! The same reasoning gives the floor of the tilt in a GPS-aided run ([`Floor::along`]):
 //! a velocity known exactly at every instant fixes the specific-force error δθ × f + C·δf,
 //! but on a straight a tilt and a horizontal accelerometer bias make the same error, and only
 //! the motion (turns, which turn the bias against the tilt; accelerations, which show the tilt
@@ -31,7 +31,8 @@
 //! straights as at rest) — is the best any estimator can do with them.
 //!
 //! Told only what the filter is told (the GPS fixes' position and velocity with their noise,
-//! zero rate on the straights with the gyros' noise), the same estimator also gives the outage
+//! zero rate on the straights with the gyros' noise, zero velocity at rest), the same
+//! estimator also gives the outage
 //! a second floor ([`Floor::outage_horizontal_m2`]): what an exact model of these errors
 //! leaves with the filter's own aids — the tilt and the accelerometers' bias that the drive
 //! before the outage could not tell apart, and their wander in it.
@@ -171,7 +172,7 @@ impl Wander {
     }
 }
 
-/// What the estimator of [`tilt_rms_rad`] is told, besides the tilt at the start.
+/// What the estimator of [`Floor::along`] is told, besides the tilt at the start.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TiltAids {
     /// 1 σ of a velocity measurement per axis, m/s, and the interval between them, s.
@@ -395,27 +396,6 @@ impl Floor {
     }
 }
 
-/// The tilt RMS of [`Floor::along`] without an outage, rad.
-pub fn tilt_rms_rad(
-    scenario: &Scenario,
-    gyros: &[PartErrors; 3],
-    accels: &[PartErrors; 3],
-    aids: TiltAids,
-    heading_sigma_rad: f64,
-    from_s: f64,
-) -> f64 {
-    Floor::along(
-        scenario,
-        gyros,
-        accels,
-        aids,
-        heading_sigma_rad,
-        from_s,
-        None,
-    )
-    .tilt_rms_rad
-}
-
 /// The 95th percentile of the norm of a zero-mean 2-D Gaussian error of covariance `cov`, m.
 pub fn horizontal_p95_m(cov: &Matrix2<f64>) -> f64 {
     horizontal_quantile_m(cov, 0.95)
@@ -525,6 +505,17 @@ mod tests {
         assert!((10.0..12.5).contains(&floor), "{floor} m");
     }
 
+    /// The tilt RMS of [`Floor::along`] without an outage, rad.
+    fn tilt_rms_rad(
+        scenario: &Scenario,
+        parts: (&[PartErrors; 3], &[PartErrors; 3]),
+        aids: TiltAids,
+        heading_sigma_rad: f64,
+    ) -> f64 {
+        let (gyros, accels) = parts;
+        Floor::along(scenario, gyros, accels, aids, heading_sigma_rad, 29.0, None).tilt_rms_rad
+    }
+
     fn seed_parts() -> ([PartErrors; 3], [PartErrors; 3]) {
         use crate::board::{ACCEL_CHANNELS, GYRO_CHANNELS};
         let board = BoardDescription::seed();
@@ -543,7 +534,7 @@ mod tests {
         let scenario = Scenario::builtin("drive").unwrap();
         let (gyros, accels) = seed_parts();
         let heading = 2f64.to_radians();
-        let floor = tilt_rms_rad(&scenario, &gyros, &accels, TiltAids::PERFECT, heading, 29.0);
+        let floor = tilt_rms_rad(&scenario, (&gyros, &accels), TiltAids::PERFECT, heading);
         assert!(
             (0.2..0.29).contains(&floor.to_degrees()),
             "{}°",
@@ -554,7 +545,7 @@ mod tests {
             p.rate_random_walk_si_per_sqrt_s = 0.0;
             p
         });
-        let without = tilt_rms_rad(&scenario, &gyros, &quiet, TiltAids::PERFECT, heading, 29.0);
+        let without = tilt_rms_rad(&scenario, (&gyros, &quiet), TiltAids::PERFECT, heading);
         assert!(without.to_degrees() < 0.05, "{}°", without.to_degrees());
         // The filter's own aids (1 Hz fixes of 0.1 m/s and 3 m, zero rate with the gyros'
         // noise, zero velocity at rest) with an exact error model: above the floor, as every
@@ -566,7 +557,7 @@ mod tests {
             gyros[0].noise_density_si_per_sqrt_hz,
             (0.01, 0.02),
         );
-        let matched = tilt_rms_rad(&scenario, &gyros, &accels, own, heading, 29.0);
+        let matched = tilt_rms_rad(&scenario, (&gyros, &accels), own, heading);
         assert!(
             matched > floor * 1.1 && matched.to_degrees() < 0.4,
             "{}° against {}°",
