@@ -205,8 +205,6 @@ pub struct FilterSettings {
     pub level_null: bool,
 }
 
-/// RMS of a sensitivity error drawn evenly from the part's range (about zero, as the filter
-/// starts from E = 0): √((lo² + lo·hi + hi²)/3).
 /// Each body axis's gyro nonlinearity: a compressive cubic whose deviation reaches
 /// `fraction_of_full_scale` · FS at full scale (the datasheet's "% FS"; the simulator's shape,
 /// `source::sim::errors`), so at a rate ω its share of the rate is fraction · (ω / FS)² — 5 %
@@ -233,6 +231,8 @@ impl GyroNonlinearity {
     }
 }
 
+/// RMS of a sensitivity error drawn evenly from the part's range (about zero, as the filter
+/// starts from E = 0): √((lo² + lo·hi + hi²)/3).
 fn sensitivity_rms(p: &crate::board::PartErrors) -> f64 {
     let (lo, hi) = p.sensitivity_error_range;
     ((lo * lo + lo * hi + hi * hi) / 3.0).sqrt()
