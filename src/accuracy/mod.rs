@@ -240,13 +240,18 @@ const DYNAMIC: [(&str, &str); 2] = [("circle70", "3× static"), ("swing70", "—
 /// fitted tables from the board file. Per seed, the runs in the order of [`DYNAMIC`].
 fn dynamic_fitted(base: &crate::app::Board, seeds: &[u64]) -> Result<Vec<[RunResult; 2]>> {
     crate::drift::in_parallel(seeds, |s| {
-        let unit = Arc::new(
-            crate::calibrate::check::calibrate_motion(base, s)?
-                .board
-                .description,
-        );
+        let unit = fitted_unit(base, s)?;
         Ok([run(&unit, DYNAMIC[0].0, s)?, run(&unit, DYNAMIC[1].0, s)?])
     })
+}
+
+/// Unit `seed` of the board with the tables its own `multipos` and `turntable` runs fit.
+fn fitted_unit(base: &crate::app::Board, seed: u64) -> Result<Arc<BoardDescription>> {
+    Ok(Arc::new(
+        crate::calibrate::check::calibrate_motion(base, seed)?
+            .board
+            .description,
+    ))
 }
 
 /// A scenario over every seed, on all cores.
@@ -437,12 +442,7 @@ fn walk_report(seeds: &[u64]) -> Result<()> {
 /// The drive on each unit after calibrating it as a user would (as [`dynamic_fitted`]).
 fn drive_fitted(base: &crate::app::Board, seeds: &[u64]) -> Result<Vec<drive::DriveResult>> {
     crate::drift::in_parallel(seeds, |s| {
-        let unit = Arc::new(
-            crate::calibrate::check::calibrate_motion(base, s)?
-                .board
-                .description,
-        );
-        drive::run(&unit, s, false, false)
+        drive::run(&fitted_unit(base, s)?, s, false, false)
     })
 }
 
@@ -525,14 +525,23 @@ fn gps_report(
     // What the drive misses by is the sensors' scale and alignment (the filter's states E and
     // A learn little of them from a drive): the same drive on each unit calibrated first.
     let fitted = drive_fitted(base, seeds)?;
-    for (indent, runs) in [("", &runs), ("  ", &with_nhc), ("  ", &fitted)] {
-        if std::ptr::eq(runs, &with_nhc) {
-            outln!("  with the non-holonomic constraint (--nhc on):")?;
-        } else if std::ptr::eq(runs, &fitted) {
-            outln!(
-                "  each unit calibrated first (`calibrate accel` on its multipos run, `calibrate gyro` on its turntable run):"
-            )?;
+    for (heading, runs) in [
+        (None, &runs),
+        (
+            Some("with the non-holonomic constraint (--nhc on)"),
+            &with_nhc,
+        ),
+        (
+            Some(
+                "each unit calibrated first (`calibrate accel` on its multipos run, `calibrate gyro` on its turntable run)",
+            ),
+            &fitted,
+        ),
+    ] {
+        if let Some(heading) = heading {
+            outln!("  {heading}:")?;
         }
+        let indent = if heading.is_some() { "  " } else { "" };
         for (name, pick, unit, target, floor) in readouts {
             let v = [0, 1].map(|k| runs.iter().map(|r| pick(r)[k]).collect::<Vec<_>>());
             target_line(&format!("{indent}{name}"), &v, unit, "", target, floor)?;

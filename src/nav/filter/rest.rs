@@ -147,16 +147,15 @@ impl RestSettings {
     /// 0.02 g are the floors (chosen: a board on a table is far quieter; a hand holding one
     /// "still" shakes by ~1 °/s and ~0.03 g).
     pub fn from_noise(rate_sigma_rad_s: f64, accel_sigma_m_s2: f64) -> Self {
+        let max_accel_deviation_m_s2 =
+            (4.0 * accel_sigma_m_s2).max(0.02 * crate::consts::STANDARD_GRAVITY_M_S2);
         Self {
             max_rate_rad_s: (4.0 * rate_sigma_rad_s).max(0.5f64.to_radians()),
-            max_accel_deviation_m_s2: (4.0 * accel_sigma_m_s2)
-                .max(0.02 * crate::consts::STANDARD_GRAVITY_M_S2),
+            max_accel_deviation_m_s2,
             min_still_s: 0.3,
             rate_sigma_rad_s,
             // The per-axis σ the norm test's threshold stands for (its floor included).
-            max_force_change_m_s2: (4.0 * accel_sigma_m_s2)
-                .max(0.02 * crate::consts::STANDARD_GRAVITY_M_S2)
-                * (CHI2_3_AS_4_SIGMA / 4.0),
+            max_force_change_m_s2: max_accel_deviation_m_s2 * (CHI2_3_AS_4_SIGMA / 4.0),
             force_window_s: 0.03,
         }
     }
