@@ -312,7 +312,7 @@ fn calibration_speed() -> Result<()> {
     let base = app::board(None)?;
     outln!("calibration fits on one simulated unit's runs (the simulation not counted):")?;
     for (name, samples, s) in crate::calibrate::check::time_fits(&base, 1)? {
-        outln!("  {name:<22} {s:8.3} s   ({samples} samples; target < 1 s)")?;
+        outln!("  {name:<25} {s:8.3} s   ({samples} samples; target < 1 s)")?;
     }
     Ok(())
 }

@@ -23,11 +23,18 @@ fn run(args: &[&str]) -> (bool, String, String) {
 #[test]
 fn simulated_units_are_recovered_within_their_stated_uncertainty() {
     let base = board(None).unwrap();
-    let (mut tilt_before, mut tilt_after) = (0.0, 0.0);
-    for seed in [1, 2, 3] {
-        let c = check::check_unit(&base, seed).unwrap();
-        tilt_before += c.table4_before.0;
-        tilt_after += c.table4_after.0;
+    // Ten units, as `calibrate check --seeds 10` (README, "Calibration"): the chamber target
+    // is on the median over units.
+    let seeds: Vec<u64> = (1..=10).collect();
+    let checks =
+        lowcost_ins::drift::in_parallel(&seeds, |seed| check::check_unit(&base, seed)).unwrap();
+    let (mut tilt_before, mut tilt_after) = (Vec::new(), Vec::new());
+    let mut ratios: [Vec<f64>; 6] = Default::default();
+    let mut in_sample: [Vec<f64>; 6] = Default::default();
+    for c in &checks {
+        let seed = c.seed;
+        tilt_before.push(c.table4_before.0);
+        tilt_after.push(c.table4_after.0);
         // Every accelerometer figure within 3 σ (the zero's σ with the bias wander in it).
         assert!(
             c.accel_worst_sigma < 3.0,
@@ -41,25 +48,47 @@ fn simulated_units_are_recovered_within_their_stated_uncertainty() {
             "seed {seed}: gyro {:.2} σ",
             c.gyro_worst_sigma
         );
-        // The chamber models follow the true temperature effect of every gyro at least 8×
-        // better than no model; the accelerometers' at least 1.3× (their 5.8 mg bias
-        // wander, identified from Table 5, is as large as their whole temperature effect
-        // over a 2-hour run: see README, "Calibration").
+        // The chamber models, fitted on the calibration profile (`chambercal`) and measured
+        // on the seed's own chamber run, follow the true temperature effect of every sensor
+        // of every unit at least 4× better than no model (a unit whose accelerometer has a
+        // small temperature effect keeps the same absolute residual of its wander).
         for (k, &ratio) in c.chamber_ratio.iter().enumerate() {
-            let floor = if k < 3 { 1.3 } else { 8.0 };
             assert!(
-                ratio > floor,
+                ratio > 4.0,
                 "seed {seed}: chamber ×{ratio:.1} on channel {k}"
             );
+            ratios[k].push(ratio);
+            in_sample[k].push(c.chamber_in_sample_ratio[k]);
         }
         assert!(c.table4_after.0.is_finite() && c.table4_after.1.is_finite());
     }
-    // On these units the calibration lowers Table 4's static tilt (by little: the gyros'
-    // in-run wander dominates it, see README, "Calibration"); a calibration that made the
-    // drift worse would fail here.
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        (v[v.len() / 2 - 1] + v[v.len() / 2]) / 2.0
+    };
+    for k in 0..6 {
+        // Issue 12's target, on the median over the units: every sensor's residual at least
+        // 10× below its uncompensated temperature effect.
+        let m = median(&mut ratios[k]);
+        assert!(m >= 10.0, "channel {k}: median ×{m:.1} of {:?}", ratios[k]);
+        // What the profile is for: fitted on the seed's two-hour staircase itself, the
+        // accelerometers' models keep several times more of their 5.8 mg wander (README,
+        // "Calibration").
+        if k < 3 {
+            let own = median(&mut in_sample[k]);
+            assert!(
+                m > 2.0 * own,
+                "channel {k}: cycles ×{m:.1}, the seed's run itself ×{own:.1}"
+            );
+        }
+    }
+    // On these units the calibration lowers Table 4's median static tilt (by little: the
+    // gyros' in-run wander dominates it, see README, "Calibration"); a calibration that made
+    // the drift worse would fail here.
+    let (before, after) = (median(&mut tilt_before), median(&mut tilt_after));
     assert!(
-        tilt_after < tilt_before,
-        "Table 4 tilt over seeds 1–3: {tilt_before:.2}° → {tilt_after:.2}°"
+        after < before,
+        "Table 4 median tilt over seeds 1–10: {before:.2}° → {after:.2}°"
     );
 }
 

@@ -82,14 +82,21 @@ impl TriadCalibration {
 /// One channel's zero offset against temperature, SI.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TemperatureModel {
-    /// Coefficients of (T − 25 °C)ᵏ, k = 0, 1, …: SI unit per °Cᵏ.
+    /// Coefficients of (T − 25 °C)ᵏ, k = 0, 1, …: SI unit per °Cᵏ, T the sensor's own
+    /// temperature (below).
     pub coefficients_si: Vec<f64>,
     /// Per °C/s of the board temperature's rate of change.
     pub rate_coefficient_si_per_c_s: f64,
+    /// The sensor's own temperature follows the board's (the temperature channel's) through
+    /// a first-order lag of this time constant, s; 0: none. A part with a large thermal mass
+    /// (the ENV05: "hold each temperature ~400 s", seed §6.5) trails the board by minutes
+    /// after a step, which a dT/dt term follows only on a steady ramp ([`ThermalLag`]).
+    pub lag_s: f64,
 }
 
 impl TemperatureModel {
-    /// The zero offset at `temp_c` changing at `rate_c_s`.
+    /// The zero offset at the sensor's temperature `temp_c` (the board's through
+    /// [`ThermalLag`]) while the board's changes at `rate_c_s`.
     pub fn zero_si(&self, temp_c: f64, rate_c_s: f64) -> f64 {
         let x = temp_c - crate::source::sim::errors::TEMP_REFERENCE_C;
         self.coefficients_si
@@ -97,6 +104,34 @@ impl TemperatureModel {
             .rev()
             .fold(0.0, |acc, &c| acc * x + c)
             + self.rate_coefficient_si_per_c_s * rate_c_s
+    }
+}
+
+/// A sensor's own temperature from the board's: a first-order lag of time constant `lag_s`,
+/// stepped exactly over each interval (`x ← x + (1 − e^(−dt/τ))·(T − x)`), started at the
+/// first reading (a board at rest long enough to be settled) — causal, as the navigation
+/// needs it, and the same in the fit (`calibrate::temperature`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ThermalLag {
+    state: Option<(f64, f64)>,
+}
+
+impl ThermalLag {
+    /// Add the board temperature read at `t_s`; the sensor's temperature after it, °C. A
+    /// non-finite reading leaves the state as it was.
+    pub fn update(&mut self, t_s: f64, temp_c: f64, lag_s: f64) -> f64 {
+        if !temp_c.is_finite() {
+            return self.state.map_or(temp_c, |(_, x)| x);
+        }
+        let x = match self.state {
+            Some((t_last, x)) if lag_s > 0.0 => {
+                let dt = (t_s - t_last).max(0.0);
+                x + (1.0 - (-dt / lag_s).exp()) * (temp_c - x)
+            }
+            _ => temp_c,
+        };
+        self.state = Some((t_s, x));
+        x
     }
 }
 
@@ -139,6 +174,10 @@ impl TemperatureRate {
             .map_or(0.0, |(_, e1, e2)| (e1 - e2) / TEMPERATURE_RATE_TAU_S)
     }
 }
+
+/// The longest thermal lag a board file may give a sensor, s: an hour, beyond any part
+/// on a small board (the ENV05's is minutes).
+pub const MAX_LAG_S: f64 = 3600.0;
 
 /// What a board file's calibration holds.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -220,6 +259,10 @@ pub(crate) struct FileTemperature {
     /// Part's unit per (°C/min).
     #[serde(default)]
     rate_coefficient: f64,
+    /// The sensor's thermal lag behind the board temperature, s (files written before it
+    /// was fitted have none: 0).
+    #[serde(default)]
+    lag_s: f64,
     #[allow(dead_code)]
     held_out_rms: f64,
     #[allow(dead_code)]
@@ -302,10 +345,18 @@ impl FileCalibration {
             if t.coefficients.is_empty() || t.coefficients.iter().any(|c| !c.is_finite()) {
                 bail!("{file}: [calibration.temperature.{name}] needs finite coefficients");
             }
+            if !(t.lag_s.is_finite() && (0.0..=MAX_LAG_S).contains(&t.lag_s)) {
+                bail!(
+                    "{file}: [calibration.temperature.{name}] lag_s = {} is not a thermal lag \
+                     (0 to {MAX_LAG_S} s)",
+                    t.lag_s
+                );
+            }
             // Per °C/min in the file; per °C/s inside.
             cal.temperature[ch.index()] = Some(TemperatureModel {
                 coefficients_si: t.coefficients.iter().map(|c| c * si).collect(),
                 rate_coefficient_si_per_c_s: t.rate_coefficient * si * 60.0,
+                lag_s: t.lag_s,
             });
         }
         // One unit per file: tables from different simulated units would mix two boards.
@@ -491,12 +542,64 @@ mod tests {
     }
 
     #[test]
+    fn a_temperature_table_reads_its_lag_and_refuses_one_that_is_no_lag() {
+        let base = crate::board::description::SEED_BOARD_TOML;
+        let body = |lag: &str| {
+            format!(
+                "fitted_from = \"x\"\nboard_hash = \"{}\"\ncoefficients = [0.0, 0.01]\ncoefficients_sigma = [0.0, 0.0]\nrate_coefficient = 0.0\n{lag}held_out_rms = 0.0\nuncompensated_rms = 0.0\n",
+                description_hash(base)
+            )
+        };
+        let parse = |lag: &str| {
+            let text = with_table(base, "calibration.temperature.wz", &body(lag));
+            crate::board::BoardDescription::parse(&text, "cal.toml")
+        };
+        let lag_of = |lag: &str| {
+            parse(lag).unwrap().spec.calibration.temperature[5]
+                .clone()
+                .unwrap()
+                .lag_s
+        };
+        assert_eq!(lag_of("lag_s = 98.5\n"), 98.5);
+        // A table written before the lag was fitted has none.
+        assert_eq!(lag_of(""), 0.0);
+        for bad in ["lag_s = -5.0\n", "lag_s = 1e9\n", "lag_s = nan\n"] {
+            let e = parse(bad).unwrap_err().to_string();
+            assert!(
+                e.contains("lag_s") && e.contains("temperature.wz"),
+                "{bad}: {e}"
+            );
+        }
+    }
+
+    #[test]
     fn a_temperature_model_is_a_polynomial_about_25_c_plus_a_rate_term() {
         let m = TemperatureModel {
             coefficients_si: vec![1.0, 0.5, 0.25],
             rate_coefficient_si_per_c_s: 10.0,
+            lag_s: 0.0,
         };
         // x = 2: 1 + 1 + 1 = 3, plus 10·0.1.
         assert!((m.zero_si(27.0, 0.1) - 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_thermal_lag_trails_a_step_by_its_time_constant_and_none_follows_at_once() {
+        let mut lag = ThermalLag::default();
+        assert_eq!(lag.update(0.0, 20.0, 100.0), 20.0);
+        // A 10 °C step: 1 − 1/e of it after one time constant, in steps of any size.
+        let mut x = 0.0;
+        for k in 1..=40 {
+            x = lag.update(2.5 * f64::from(k), 30.0, 100.0);
+        }
+        assert!(
+            (x - (30.0 - 10.0 / std::f64::consts::E)).abs() < 1e-9,
+            "{x}"
+        );
+        // A lost reading holds it.
+        assert_eq!(lag.update(101.0, f64::NAN, 100.0), x);
+        let mut none = ThermalLag::default();
+        none.update(0.0, 20.0, 0.0);
+        assert_eq!(none.update(1.0, 30.0, 0.0), 30.0);
     }
 }

@@ -27,8 +27,11 @@ pub struct UnitCalibration {
     pub board: Board,
     pub motion: MotionCalibration,
     pub temperature: Vec<temperature::TemperatureFit>,
-    /// Per motion channel: (uncompensated, residual) rms of the true temperature effect.
+    /// Per motion channel: (uncompensated, residual) rms of the true temperature effect on
+    /// the seed's chamber run, the models fitted on the calibration profile.
     pub chamber: [(f64, f64); 6],
+    /// The same with the models fitted on the seed's chamber run itself.
+    pub chamber_in_sample: [(f64, f64); 6],
 }
 
 /// The rates the calibration runs are simulated at (the chamber slowly: its zeros change over
@@ -131,29 +134,37 @@ fn mean_true_bias(s: &Series) -> (Vector3<f64>, Vector3<f64>) {
 }
 
 /// Calibrate one simulated unit of `base` as a user would: accel, then gyro, then
-/// temperature, each run read with the board file the last step wrote.
+/// temperature on the calibration profile (`chambercal`), each run read with the board file
+/// the last step wrote. The temperature models are then measured on another run, the seed's
+/// own chamber staircase (`chamber`): its true temperature effect (the same run with the
+/// wander off) against what the models leave of it. For comparison, the models fitted on that
+/// staircase itself are measured there too (`chamber_in_sample`): the seed's two hours are
+/// too short a run to calibrate on (`source::sim::thermal`).
 pub fn calibrate_unit(base: &Board, seed: u64) -> Result<UnitCalibration> {
     let motion = calibrate_motion(base, seed)?;
     let board = motion.board.clone();
-    let chamber = simulate(&board, "chamber", CHAMBER_HZ, seed, true)?;
-    let temps = temperature::fit(&chamber)?;
+    let cycles = simulate(&board, "chambercal", CHAMBER_HZ, seed, true)?;
+    let temps = temperature::fit(&cycles)?;
     let mut text = board.toml.clone();
     for f in &temps {
         text = with_table(
             &text,
             &format!("calibration.temperature.{}", f.channel),
-            &super::temperature_table(&chamber, f),
+            &super::temperature_table(&cycles, f),
         );
     }
     let board = reparse(text)?;
+    let staircase = simulate(&board, "chamber", CHAMBER_HZ, seed, true)?;
     let truth = simulate(&board, "chamber", CHAMBER_HZ, seed, false)?;
-    let recovery = temperature::recovery(&chamber, &truth, &temps);
+    let recovery = temperature::recovery(&staircase, &truth, &temps);
+    let in_sample = temperature::recovery(&staircase, &truth, &temperature::fit(&staircase)?);
     Ok(UnitCalibration {
         seed,
         board,
         motion,
         temperature: temps,
         chamber: recovery,
+        chamber_in_sample: in_sample,
     })
 }
 
@@ -167,6 +178,8 @@ pub struct UnitCheck {
     /// every channel's ratio (ax … wz).
     pub chamber_worst: (f64, &'static str),
     pub chamber_ratio: [f64; 6],
+    /// Every channel's ratio with the models fitted on the seed's run itself.
+    pub chamber_in_sample_ratio: [f64; 6],
     /// Table 4 at 60 s: (tilt °, heading °), uncalibrated and calibrated.
     pub table4_before: (f64, f64),
     pub table4_after: (f64, f64),
@@ -212,7 +225,9 @@ pub fn check_unit(base: &Board, seed: u64) -> Result<UnitCheck> {
             gyro_worst = gyro_worst.max((fg.correction[(k, j)] - cg_true[(k, j)]).abs() / s);
         }
     }
-    let chamber_ratio = cal.chamber.map(|(u, r)| u / r.max(1e-300));
+    let ratio = |(u, r): (f64, f64)| u / r.max(1e-300);
+    let chamber_ratio = cal.chamber.map(ratio);
+    let chamber_in_sample_ratio = cal.chamber_in_sample.map(ratio);
     let chamber_worst = chamber_ratio
         .iter()
         .zip(crate::board::MOTION_CHANNELS.map(Channel::name))
@@ -228,6 +243,7 @@ pub fn check_unit(base: &Board, seed: u64) -> Result<UnitCheck> {
         gyro_worst_sigma: gyro_worst,
         chamber_worst,
         chamber_ratio,
+        chamber_in_sample_ratio,
         table4_before: table4(&base.description)?,
         table4_after: table4(&cal.board.description)?,
     })
@@ -244,7 +260,7 @@ pub fn run(board: Option<&std::path::Path>, seeds: u64) -> Result<()> {
     let list: Vec<u64> = (1..=seeds).collect();
     let checks = in_parallel(&list, |seed| check_unit(&base, seed))?;
     println!(
-        "Calibration of {} simulated units of {} (multipos at {MULTIPOS_HZ} Hz, turntable at {TURNTABLE_HZ} Hz, chamber at {CHAMBER_HZ} Hz)",
+        "Calibration of {} simulated units of {} (multipos at {MULTIPOS_HZ} Hz, turntable at {TURNTABLE_HZ} Hz, chambercal and chamber at {CHAMBER_HZ} Hz)",
         checks.len(),
         base.description.name
     );
@@ -275,20 +291,30 @@ pub fn run(board: Option<&std::path::Path>, seeds: u64) -> Result<()> {
         tilt_before / tilt_after,
         head_before / head_after
     );
-    let ratios: Vec<String> = crate::board::MOTION_CHANNELS
-        .map(Channel::name)
-        .iter()
-        .enumerate()
-        .map(|(k, n)| {
-            format!(
-                "{n} ×{:.1}",
-                median(checks.iter().map(|c| c.chamber_ratio[k]).collect())
-            )
-        })
-        .collect();
+    let ratios = |of: fn(&UnitCheck) -> &[f64; 6]| -> String {
+        crate::board::MOTION_CHANNELS
+            .map(Channel::name)
+            .iter()
+            .enumerate()
+            .map(|(k, n)| {
+                format!(
+                    "{n} ×{:.1}",
+                    median(checks.iter().map(|c| of(c)[k]).collect())
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     println!(
-        "  chamber, the true temperature effect's spread over the residual after the model (median): {}",
-        ratios.join(", ")
+        "  chamber (the seed's run), the true temperature effect's spread over the residual after the model (median):"
+    );
+    println!(
+        "    models from chambercal (eight cycles 60 → 10 → 60 °C): {}",
+        ratios(|c| &c.chamber_ratio)
+    );
+    println!(
+        "    models from the seed's run itself, for comparison:     {}",
+        ratios(|c| &c.chamber_in_sample_ratio)
     );
     println!(
         "  worst over units: accel {:.2} σ, gyro {:.2} σ, chamber ×{:.1}",
@@ -314,7 +340,7 @@ pub fn time_fits(base: &Board, seed: u64) -> Result<Vec<(&'static str, usize, f6
     use std::time::Instant;
     let multipos = simulate(base, "multipos", MULTIPOS_HZ, seed, true)?;
     let turntable = simulate(base, "turntable", TURNTABLE_HZ, seed, true)?;
-    let chamber = simulate(base, "chamber", CHAMBER_HZ, seed, true)?;
+    let chamber = simulate(base, "chambercal", CHAMBER_HZ, seed, true)?;
     let table = crate::source::sim::scenario::Scenario::resolve("turntable")?;
     let g = crate::consts::STANDARD_GRAVITY_M_S2;
     let t = Instant::now();
@@ -329,6 +355,6 @@ pub fn time_fits(base: &Board, seed: u64) -> Result<Vec<(&'static str, usize, f6
     Ok(vec![
         ("accel (multipos)", multipos.len(), accel_s),
         ("gyro (turntable)", turntable.len(), gyro_s),
-        ("temperature (chamber)", chamber.len(), temp_s),
+        ("temperature (chambercal)", chamber.len(), temp_s),
     ])
 }

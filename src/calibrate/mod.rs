@@ -261,17 +261,25 @@ fn temperature_table(s: &Series, f: &temperature::TemperatureFit) -> String {
         s,
         "temperature",
         &format!(
-            "a chamber run; degree {} chosen by held-out error{}",
+            "a chamber run; degree {} chosen by held-out error{}{}",
             f.degree,
             if f.rate_coefficient_si_per_c_s != 0.0 {
                 ", with the dT/dt term"
             } else {
                 ""
+            },
+            if f.lag_s > 0.0 {
+                format!(
+                    ", the sensor {:.0} s behind the board's temperature",
+                    f.lag_s
+                )
+            } else {
+                String::new()
             }
         ),
     )
     .unwrap_or_default();
-    t.push_str(&format!("# zero = Σ coefficients[k]·(T − 25 °C)^k + rate_coefficient·dT/dt; {unit} per °C^k, {unit} per (°C/min)\n"));
+    t.push_str(&format!("# zero = Σ coefficients[k]·(Ts − 25 °C)^k + rate_coefficient·dT/dt; {unit} per °C^k, {unit} per (°C/min);\n# Ts the sensor's temperature, the board's T through a first-order lag of lag_s\n"));
     let scaled: Vec<f64> = f.coefficients_si.iter().map(|c| c * u).collect();
     let sigma: Vec<f64> = f.coefficients_sigma_si.iter().map(|c| c * u).collect();
     t.push_str(&format!("coefficients = {}\n", list(&scaled)));
@@ -280,6 +288,7 @@ fn temperature_table(s: &Series, f: &temperature::TemperatureFit) -> String {
         "rate_coefficient = {}\n",
         num(f.rate_coefficient_si_per_c_s * u / 60.0)
     ));
+    t.push_str(&format!("lag_s = {}\n", num(f.lag_s)));
     t.push_str(&format!(
         "held_out_rms = {}  # {unit}\n",
         num(f.held_out_rms_si * u)
@@ -425,13 +434,21 @@ fn temperature_report(s: &Series, fits: &[temperature::TemperatureFit]) -> Strin
         let (u, unit) = file_unit(ch);
         let (u, unit) = if ch < 3 { (u * 1e3, "mg") } else { (u, unit) };
         out.push_str(&format!(
-            "  {}: degree {}{}, held-out rms {:.4} {unit} (uncompensated {:.4} {unit}, ×{:.1})\n",
+            "  {}: degree {}{}{}, held-out rms {:.4} {unit} (uncompensated {:.4} {unit}, ×{:.1})\n",
             f.channel,
             f.degree,
             if f.rate_coefficient_si_per_c_s != 0.0 {
                 format!(
                     " + dT/dt ({:+.3} {unit} per °C/min)",
                     f.rate_coefficient_si_per_c_s * u / 60.0
+                )
+            } else {
+                String::new()
+            },
+            if f.lag_s > 0.0 {
+                format!(
+                    ", the sensor {:.0} s behind the board's temperature",
+                    f.lag_s
                 )
             } else {
                 String::new()
@@ -445,6 +462,6 @@ fn temperature_report(s: &Series, fits: &[temperature::TemperatureFit]) -> Strin
             }
         ));
     }
-    out.push_str(&format!("  (model chosen per channel among degrees 0–{} with and without dT/dt by 5-fold held-out error over {} s blocks)\n", temperature::MAX_DEGREE, temperature::BLOCK_S));
+    out.push_str(&format!("  (model chosen per channel among degrees 0–{} with and without dT/dt, the sensor's thermal lag none or 10–{:.0} s, by 5-fold held-out error over {} s blocks)\n", temperature::MAX_DEGREE, temperature::max_grid_lag_s(), temperature::BLOCK_S));
     out
 }

@@ -7,16 +7,23 @@
 //! without a term in the board temperature's rate of change (a centred slope: offline, the
 //! fit may look ahead and so finds the physical coefficient, which the navigation then
 //! applies to its own causal, smoother estimate, [`crate::board::calibration::TemperatureRate`]).
+//! The sensor's own temperature may lag the board's (the ENV05's large thermal mass): each
+//! model is also tried on the board temperature through a first-order lag, on a grid of
+//! lags refined by golden section ([`ThermalLag`], as the navigation applies it).
 //! The model is chosen by its held-out error:
 //! the run is cut into blocks of [`BLOCK_S`], every fifth block is held out in turn (5-fold
 //! cross-validation by blocks, so the bias wander of neighbouring seconds does not leak
 //! between fit and test), and the model with the lowest held-out rms wins — a more complex
 //! one only if it beats the simpler by [`PARSIMONY`].
 //!
+//! The run to fit is a cycled one (`chambercal`, `source::sim::thermal`): the accelerometers'
+//! in-run wander is as large as their temperature effect, and only cycles average it out.
+//!
 //! Refused: a temperature span under [`MIN_SPAN_C`] (a slope from a few degrees is the bias
 //! wander's), a run whose temperature never settles (no seconds with the board's temperature
 //! steady: the static and the rate term cannot be told apart), a board that moved.
 
+use crate::board::calibration::{MAX_LAG_S, ThermalLag};
 use crate::series::Series;
 use anyhow::{Result, bail};
 use nalgebra::{DMatrix, DVector};
@@ -43,12 +50,14 @@ pub struct TemperatureFit {
     pub coefficients_sigma_si: Vec<f64>,
     /// Per °C/s; 0 when the model has no rate term.
     pub rate_coefficient_si_per_c_s: f64,
+    /// The sensor's thermal lag behind the board's temperature, s (0: none).
+    pub lag_s: f64,
     /// Held-out rms of the chosen model, and the rms of the zero's change with no model (its
     /// spread about its mean: what a Null at one temperature leaves elsewhere), SI.
     pub held_out_rms_si: f64,
     pub uncompensated_rms_si: f64,
-    /// Every candidate's held-out rms: (degree, with rate term, rms).
-    pub candidates: Vec<(usize, bool, f64)>,
+    /// Every candidate's held-out rms at the chosen lag: (degree, with rate term, rms).
+    pub candidates: Vec<Candidate>,
 }
 
 /// One-second means of the run: (t, T, dT/dt, six channels' zero readings).
@@ -131,21 +140,194 @@ fn seconds(s: &Series) -> Seconds {
     out
 }
 
-/// The design matrix of a model: (T − 25)/10 powers (scaled for conditioning), then dT/dt.
-fn design(sec: &Seconds, rows: &[usize], degree: usize, with_rate: bool) -> DMatrix<f64> {
+/// One row of a model's design: (T − 25)/10 powers of the sensor's temperature `temp_c`
+/// (scaled for conditioning), then the board's dT/dt in °C/min.
+fn design_row(temp_c: f64, rate_c_s: f64, degree: usize, with_rate: bool) -> DVector<f64> {
     let cols = degree + 1 + usize::from(with_rate);
-    DMatrix::from_fn(rows.len(), cols, |r, c| {
-        let i = rows[r];
+    DVector::from_fn(cols, |c, _| {
         if c <= degree {
-            ((sec.temp_c[i] - 25.0) / 10.0).powi(c as i32)
+            ((temp_c - 25.0) / 10.0).powi(c as i32)
         } else {
-            sec.rate_c_s[i] * 60.0
+            rate_c_s * 60.0
         }
     })
 }
 
-fn solve(a: &DMatrix<f64>, y: &DVector<f64>) -> Option<DVector<f64>> {
+/// The design matrix of a model over `rows`, the sensor at temperatures `temp_c`.
+fn design(
+    sec: &Seconds,
+    temp_c: &[f64],
+    rows: &[usize],
+    degree: usize,
+    with_rate: bool,
+) -> DMatrix<f64> {
+    let cols = degree + 1 + usize::from(with_rate);
+    DMatrix::from_fn(rows.len(), cols, |r, c| {
+        let i = rows[r];
+        design_row(temp_c[i], sec.rate_c_s[i], degree, with_rate)[c]
+    })
+}
+
+/// The sensor's temperature at each second through a thermal lag of `lag_s` (the board's
+/// reading itself for 0), as the navigation computes it (`ThermalLag`).
+fn lagged_c(sec: &Seconds, lag_s: f64) -> Vec<f64> {
+    let mut lag = ThermalLag::default();
+    sec.t_s
+        .iter()
+        .zip(&sec.temp_c)
+        .map(|(&t, &temp)| lag.update(t, temp, lag_s))
+        .collect()
+}
+
+/// The columns of the largest model: (T − 25)/10 to the power 0…[`MAX_DEGREE`], then dT/dt.
+const FULL: usize = MAX_DEGREE + 2;
+
+/// Each fold's normal equations of the largest model — XᵀX, Xᵀy, yᵀy and the count — from
+/// one pass over the seconds: every smaller model's are sub-blocks of them (its columns'
+/// rows and columns), so all candidates at one thermal lag share the pass.
+struct FoldSums {
+    xtx: [[[f64; FULL]; FULL]; FOLDS],
+    xty: [[f64; FULL]; FOLDS],
+    yty: [f64; FOLDS],
+    count: [usize; FOLDS],
+}
+
+impl FoldSums {
+    fn new(sec: &Seconds, temp_c: &[f64], y: &[f64], fold_of: &[usize]) -> Self {
+        let mut s = Self {
+            xtx: [[[0.0; FULL]; FULL]; FOLDS],
+            xty: [[0.0; FULL]; FOLDS],
+            yty: [0.0; FOLDS],
+            count: [0; FOLDS],
+        };
+        for i in 0..y.len() {
+            let f = fold_of[i];
+            let x = (temp_c[i] - 25.0) / 10.0;
+            let mut row = [1.0; FULL];
+            for c in 1..=MAX_DEGREE {
+                row[c] = row[c - 1] * x;
+            }
+            row[FULL - 1] = sec.rate_c_s[i] * 60.0;
+            for a in 0..FULL {
+                for b in a..FULL {
+                    s.xtx[f][a][b] += row[a] * row[b];
+                }
+                s.xty[f][a] += row[a] * y[i];
+            }
+            s.yty[f] += y[i] * y[i];
+            s.count[f] += 1;
+        }
+        for f in 0..FOLDS {
+            for a in 0..FULL {
+                for b in 0..a {
+                    s.xtx[f][a][b] = s.xtx[f][b][a];
+                }
+            }
+        }
+        s
+    }
+
+    /// The 5-fold held-out rms of one model: each fold against the fit to the others (whose
+    /// normal equations are the total less the fold's).
+    fn held_out_rms(&self, degree: usize, with_rate: bool) -> Option<f64> {
+        let cols: Vec<usize> = (0..=degree).chain(with_rate.then_some(FULL - 1)).collect();
+        let n = cols.len();
+        let block = |f: usize| {
+            (
+                DMatrix::from_fn(n, n, |a, b| self.xtx[f][cols[a]][cols[b]]),
+                DVector::from_fn(n, |a, _| self.xty[f][cols[a]]),
+            )
+        };
+        let folds: Vec<_> = (0..FOLDS).map(block).collect();
+        let all_xtx = folds.iter().fold(DMatrix::zeros(n, n), |a, (m, _)| a + m);
+        let all_xty = folds.iter().fold(DVector::zeros(n), |a, (_, v)| a + v);
+        let (mut ss, mut count) = (0.0, 0usize);
+        for (f, (xtx, xty)) in folds.iter().enumerate() {
+            if self.count[f] == 0 {
+                continue;
+            }
+            let x = solve(&(&all_xtx - xtx), &(&all_xty - xty))?;
+            // The fold's squared residual from its sums: yᵀy − 2xᵀXᵀy + xᵀXᵀXx.
+            ss += (self.yty[f] - 2.0 * x.dot(xty) + (xtx * &x).dot(&x)).max(0.0);
+            count += self.count[f];
+        }
+        (count > 0).then(|| (ss / count as f64).sqrt())
+    }
+}
+
+/// A model's structure and its held-out rms: (degree, with the rate term, rms).
+pub type Candidate = (usize, bool, f64);
+
+/// Among the degrees and the rate term at one thermal lag, the model the held-out error
+/// chooses (simplest first: a model replaces the best so far only if clearly better), and
+/// every candidate's rms.
+fn choose_structure(
+    sec: &Seconds,
+    temp_c: &[f64],
+    y: &[f64],
+    fold_of: &[usize],
+) -> Option<(Candidate, Vec<Candidate>)> {
+    let sums = FoldSums::new(sec, temp_c, y, fold_of);
+    let mut candidates = Vec::new();
+    for degree in 0..=MAX_DEGREE {
+        for with_rate in [false, true] {
+            if let Some(rms) = sums.held_out_rms(degree, with_rate) {
+                candidates.push((degree, with_rate, rms));
+            }
+        }
+    }
+    let mut best = *candidates.first()?;
+    for &c in &candidates[1..] {
+        if c.2 < best.2 * (1.0 - PARSIMONY) {
+            best = c;
+        }
+    }
+    Some((best, candidates))
+}
+
+fn solve_least_squares(a: &DMatrix<f64>, y: &DVector<f64>) -> Option<DVector<f64>> {
     a.clone().svd(true, true).solve(y, 1e-12).ok()
+}
+
+/// The normal equations' solution (a few columns: the SVD of the small matrix).
+fn solve(xtx: &DMatrix<f64>, xty: &DVector<f64>) -> Option<DVector<f64>> {
+    solve_least_squares(xtx, xty)
+}
+
+/// The thermal lags the fit tries besides none, s: 10 s to 15 min in steps of √2 — from a
+/// sensor glued to the board to the ENV05's large thermal mass, whose seed run held each
+/// temperature ~400 s (§6.5).
+const LAG_STEP: f64 = std::f64::consts::SQRT_2;
+const LAG_GRID_STEPS: i32 = 14;
+fn lag_grid_s() -> impl Iterator<Item = f64> {
+    (0..LAG_GRID_STEPS).map(|k| 10.0 * LAG_STEP.powi(k))
+}
+
+/// The grid's largest lag, s.
+pub fn max_grid_lag_s() -> f64 {
+    10.0 * LAG_STEP.powi(LAG_GRID_STEPS - 1)
+}
+
+/// The minimum of `f` on [lo, hi] by golden section, to a 1/100 of the interval.
+fn golden_min(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+    let r = (5f64.sqrt() - 1.0) / 2.0;
+    let tol = (hi - lo) / 100.0;
+    let (mut a, mut b) = (hi - r * (hi - lo), lo + r * (hi - lo));
+    let (mut fa, mut fb) = (f(a), f(b));
+    while hi - lo > tol {
+        if fa < fb {
+            hi = b;
+            (b, fb) = (a, fa);
+            a = hi - r * (hi - lo);
+            fa = f(a);
+        } else {
+            lo = a;
+            (a, fa) = (b, fb);
+            b = lo + r * (hi - lo);
+            fb = f(b);
+        }
+    }
+    (lo + hi) / 2.0
 }
 
 /// Fit every motion channel of a chamber run.
@@ -206,53 +388,62 @@ pub fn fit(s: &Series) -> Result<Vec<TemperatureFit>> {
             100.0 * still as f64 / s.len() as f64
         );
     }
-    let block = |i: usize| ((sec.t_s[i] - sec.t_s[0]) / BLOCK_S) as usize % FOLDS;
+    let fold_of: Vec<usize> = sec
+        .t_s
+        .iter()
+        .map(|t| ((t - sec.t_s[0]) / BLOCK_S) as usize % FOLDS)
+        .collect();
     let all: Vec<usize> = (0..sec.t_s.len()).collect();
+    let grid_temps: Vec<(f64, Vec<f64>)> =
+        lag_grid_s().map(|lag| (lag, lagged_c(&sec, lag))).collect();
     let mut fits = Vec::new();
     for (ch, y_all) in sec.zero_si.iter().enumerate() {
-        let mut candidates = Vec::new();
-        for degree in 0..=MAX_DEGREE {
-            for with_rate in [false, true] {
-                let mut ss = 0.0;
-                let mut count = 0usize;
-                for fold in 0..FOLDS {
-                    let train: Vec<usize> =
-                        all.iter().copied().filter(|&i| block(i) != fold).collect();
-                    let test: Vec<usize> =
-                        all.iter().copied().filter(|&i| block(i) == fold).collect();
-                    if test.is_empty() {
-                        continue;
-                    }
-                    let a = design(&sec, &train, degree, with_rate);
-                    let y = DVector::from_iterator(train.len(), train.iter().map(|&i| y_all[i]));
-                    let Some(x) = solve(&a, &y) else { continue };
-                    let at = design(&sec, &test, degree, with_rate);
-                    let yt = DVector::from_iterator(test.len(), test.iter().map(|&i| y_all[i]));
-                    ss += (yt - at * x).norm_squared();
-                    count += test.len();
-                }
-                if count > 0 {
-                    candidates.push((degree, with_rate, (ss / count as f64).sqrt()));
-                }
+        let name = crate::board::MOTION_CHANNELS[ch].name();
+        let singular =
+            || anyhow::anyhow!("{}: the temperature fit of {name} is singular", s.source);
+        // No lag first; a lag must beat it clearly, as a more complex model must.
+        let (mut best, mut candidates) =
+            choose_structure(&sec, &sec.temp_c, y_all, &fold_of).ok_or_else(singular)?;
+        let mut lag_s = 0.0;
+        let mut grid_best: Option<(f64, Candidate)> = None;
+        for (lag, temps) in &grid_temps {
+            let Some((b, _)) = choose_structure(&sec, temps, y_all, &fold_of) else {
+                continue;
+            };
+            if grid_best.is_none_or(|(_, g)| b.2 < g.2) {
+                grid_best = Some((*lag, b));
             }
         }
-        // Simplest first: a model replaces the best so far only if clearly better.
-        let mut best = candidates[0];
-        for &c in &candidates[1..] {
-            if c.2 < best.2 * (1.0 - PARSIMONY) {
-                best = c;
-            }
+        if let Some((lag, b)) = grid_best
+            && b.2 < best.2 * (1.0 - PARSIMONY)
+        {
+            // Refine between the grid's neighbours (golden section on ln τ), the structure
+            // held: the held-out rms is smooth in τ near its minimum.
+            let (degree, with_rate, _) = b;
+            let at = |ln_lag: f64| {
+                let temps = lagged_c(&sec, ln_lag.exp());
+                FoldSums::new(&sec, &temps, y_all, &fold_of)
+                    .held_out_rms(degree, with_rate)
+                    .unwrap_or(f64::INFINITY)
+            };
+            let lo = (lag / LAG_STEP).ln();
+            let hi = (lag * LAG_STEP).min(MAX_LAG_S).ln();
+            let ln_lag = golden_min(at, lo, hi);
+            let refined = at(ln_lag);
+            (lag_s, best) = if refined < b.2 {
+                (ln_lag.exp(), (degree, with_rate, refined))
+            } else {
+                (lag, b)
+            };
+            candidates = choose_structure(&sec, &lagged_c(&sec, lag_s), y_all, &fold_of)
+                .map(|(_, c)| c)
+                .unwrap_or_default();
         }
         let (degree, with_rate, held_out) = best;
-        let a = design(&sec, &all, degree, with_rate);
+        let temps = lagged_c(&sec, lag_s);
+        let a = design(&sec, &temps, &all, degree, with_rate);
         let y = DVector::from_vec(y_all.clone());
-        let Some(x) = solve(&a, &y) else {
-            bail!(
-                "{}: the temperature fit of {} is singular",
-                s.source,
-                crate::board::MOTION_CHANNELS[ch].name()
-            );
-        };
+        let x = solve_least_squares(&a, &y).ok_or_else(singular)?;
         let r = &y - &a * &x;
         let dof = (all.len() - x.len()).max(1) as f64;
         let s2 = r.norm_squared() / dof;
@@ -273,6 +464,7 @@ pub fn fit(s: &Series) -> Result<Vec<TemperatureFit>> {
             coefficients_si,
             coefficients_sigma_si,
             rate_coefficient_si_per_c_s: if with_rate { x[degree + 1] * 60.0 } else { 0.0 },
+            lag_s,
             held_out_rms_si: held_out,
             uncompensated_rms_si: uncompensated,
             candidates,
@@ -281,12 +473,13 @@ pub fn fit(s: &Series) -> Result<Vec<TemperatureFit>> {
     Ok(fits)
 }
 
-/// How well the fitted models follow a simulated unit's true temperature effect over the run
-/// they were fitted on: per channel (uncompensated rms, residual rms), both about their means
-/// (a Null removes the constant). `truth` is the same run with the bias wander switched off,
-/// whose true sensor biases are then the zero offset and the temperature effect alone.
-pub fn recovery(fitted_on: &Series, truth: &Series, fits: &[TemperatureFit]) -> [(f64, f64); 6] {
-    let sec = seconds(fitted_on);
+/// How well the fitted models follow a simulated unit's true temperature effect over a run
+/// `measured_on` (the one they were fitted on, or another of the same unit): per channel
+/// (uncompensated rms, residual rms), both about their means (a Null removes the constant).
+/// `truth` is the same run with the bias wander switched off, whose true sensor biases are
+/// then the zero offset and the temperature effect alone.
+pub fn recovery(measured_on: &Series, truth: &Series, fits: &[TemperatureFit]) -> [(f64, f64); 6] {
+    let sec = seconds(measured_on);
     let per = (truth.rate_hz.round() as usize).max(1);
     let mut out = [(0.0, 0.0); 6];
     for (ch, o) in out.iter_mut().enumerate() {
@@ -294,7 +487,9 @@ pub fn recovery(fitted_on: &Series, truth: &Series, fits: &[TemperatureFit]) -> 
         let model = crate::board::calibration::TemperatureModel {
             coefficients_si: f.coefficients_si.clone(),
             rate_coefficient_si_per_c_s: f.rate_coefficient_si_per_c_s,
+            lag_s: f.lag_s,
         };
+        let sensor_c = lagged_c(&sec, f.lag_s);
         let true_zero: Vec<f64> = truth
             .true_bias
             .chunks_exact(per)
@@ -316,7 +511,7 @@ pub fn recovery(fitted_on: &Series, truth: &Series, fits: &[TemperatureFit]) -> 
             continue;
         }
         let residual: Vec<f64> = (0..n)
-            .map(|i| true_zero[i] - model.zero_si(sec.temp_c[i], sec.rate_c_s[i]))
+            .map(|i| true_zero[i] - model.zero_si(sensor_c[i], sec.rate_c_s[i]))
             .collect();
         let spread = |v: &[f64]| {
             let m = v.iter().sum::<f64>() / v.len() as f64;

@@ -10,7 +10,7 @@
 //! A channel's temperature model then corrects from the temperature its zero was found at
 //! (seed §6.5: polynomials in T − T_ref).
 
-use crate::board::calibration::{Calibration, TemperatureRate};
+use crate::board::calibration::{Calibration, TemperatureRate, ThermalLag};
 use crate::board::{BoardSpec, CHANNEL_COUNT, Channel};
 use crate::sample::{RawSample, Reading, SiSample};
 use nalgebra::Vector3;
@@ -52,6 +52,8 @@ pub struct SensorModel {
     si_source: bool,
     temp_ref_c: Option<f64>,
     temp_rate: TemperatureRate,
+    /// Each motion sensor's own temperature, where its model gives it a thermal lag.
+    sensor_temp: [ThermalLag; MOTION],
 }
 
 impl SensorModel {
@@ -84,7 +86,18 @@ impl SensorModel {
             si_source: false,
             temp_ref_c: None,
             temp_rate: TemperatureRate::default(),
+            sensor_temp: [ThermalLag::default(); MOTION],
         }
+    }
+
+    /// Each motion sensor's temperature after the board's reading `temp_c` at `t_s`: the
+    /// reading itself, or through the sensor's thermal lag where its model has one.
+    fn sensor_temps_c(&mut self, t_s: f64, temp_c: f64) -> [f64; MOTION] {
+        let cal = &self.board.calibration;
+        std::array::from_fn(|i| {
+            let lag_s = cal.temperature[i].as_ref().map_or(0.0, |m| m.lag_s);
+            self.sensor_temp[i].update(t_s, temp_c, lag_s)
+        })
     }
 
     fn calibration(&self) -> &Calibration {
@@ -224,9 +237,11 @@ impl SensorModel {
             Some(t) if cal.uses_temperature_rate() => self.temp_rate.update(s.t_s, t),
             _ => 0.0,
         };
+        let sensor_temps = s.temp_c.map(|t| self.sensor_temps_c(s.t_s, t));
         let cal = &self.board.calibration;
-        let comp = |i: usize| match (&cal.temperature[i], s.temp_c) {
-            (Some(m), Some(t)) => {
+        let comp = |i: usize| match (&cal.temperature[i], sensor_temps) {
+            (Some(m), Some(temps)) => {
+                let t = temps[i];
                 let triad = if i < 3 { &cal.accel } else { &cal.gyro };
                 let reference = triad.map(|c| {
                     m.zero_si(
@@ -269,11 +284,13 @@ impl SensorModel {
         } else {
             0.0
         };
+        let sensor_temps = self.sensor_temps_c(raw.t_s, temp_c);
         let si = |i: usize| {
             // The temperature model's change since the zero was found (or, for a zero never
-            // found, its whole offset).
+            // found, its whole offset). The Null's temperature is the board's mean over its
+            // window: a board at rest long enough to null is settled, its sensors with it.
             let comp = self.calibration().temperature[i].as_ref().map_or(0.0, |m| {
-                m.zero_si(temp_c, rate_c_s)
+                m.zero_si(sensor_temps[i], rate_c_s)
                     - self.zero_temp_c[i].map_or(0.0, |t_ref| m.zero_si(t_ref, 0.0))
             });
             (f64::from(raw.ticks[i]) - self.zero_ticks[i]) * self.si_per_tick[i] - comp
@@ -327,6 +344,53 @@ mod tests {
     }
 
     #[test]
+    fn a_sensor_with_a_thermal_lag_is_compensated_at_its_own_lagging_temperature() {
+        use crate::board::calibration::{Calibration, TemperatureModel};
+        let mut board = BoardSpec::seed_board();
+        let mut cal = Calibration::default();
+        // wz: 0.01 rad/s per °C, its sensor 100 s behind the board.
+        cal.temperature[5] = Some(TemperatureModel {
+            coefficients_si: vec![0.0, 0.01],
+            rate_coefficient_si_per_c_s: 0.0,
+            lag_s: 100.0,
+        });
+        board.calibration = cal;
+        let wp = board.working_point_ticks() as u16;
+        let (t25, t35) = (
+            board.si_to_ticks(Channel::Temp, 25.0),
+            board.si_to_ticks(Channel::Temp, 35.0),
+        );
+        let (c25, c35) = (
+            board.ticks_to_si(Channel::Temp, f64::from(t25)),
+            board.ticks_to_si(Channel::Temp, f64::from(t35)),
+        );
+        let mut model = SensorModel::new(board.clone());
+        let read = |model: &mut SensorModel, t_s: f64, temp: u16| {
+            model
+                .to_si(&Reading::Ticks(RawSample {
+                    seq: 0,
+                    t_s,
+                    ticks: [wp, wp, wp, wp, wp, wp, temp],
+                }))
+                .gyro_body_rad_s
+                .z
+        };
+        // Settled at 25 °C, then the board steps to 35 °C: the sensor follows over 100 s.
+        read(&mut model, 0.0, t25);
+        let mut wz = 0.0;
+        for k in 1..=100 {
+            wz = read(&mut model, f64::from(k), t35);
+        }
+        let sensor_c = c35 - (c35 - c25) / std::f64::consts::E;
+        let model_zero = 0.01 * (sensor_c - 25.0);
+        assert!(
+            (wz + model_zero).abs() < 1e-9,
+            "{wz} against {}",
+            -model_zero
+        );
+    }
+
+    #[test]
     fn a_calibrated_board_reads_through_its_zeros_correction_and_temperature_model() {
         use crate::board::calibration::{Calibration, TemperatureModel, TriadCalibration};
         use nalgebra::Matrix3;
@@ -349,6 +413,7 @@ mod tests {
         cal.temperature[3] = Some(TemperatureModel {
             coefficients_si: vec![0.0, 0.01],
             rate_coefficient_si_per_c_s: 0.0,
+            lag_s: 0.0,
         });
         board.calibration = cal;
         let wp = board.working_point_ticks();

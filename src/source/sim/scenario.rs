@@ -127,7 +127,7 @@ pub struct Scenario {
 }
 
 /// Names of the built-in scenarios, the default first.
-pub const SCENARIO_NAMES: [&str; 13] = [
+pub const SCENARIO_NAMES: [&str; 14] = [
     "demo",
     "still",
     "loop",
@@ -141,6 +141,7 @@ pub const SCENARIO_NAMES: [&str; 13] = [
     "foot",
     "multipos",
     "turntable",
+    "chambercal",
 ];
 
 impl Scenario {

@@ -15,7 +15,7 @@ use anyhow::{Result, anyhow, bail};
 use serde::Deserialize;
 use std::path::Path;
 
-const BUILTIN: [(&str, &str); 13] = [
+const BUILTIN: [(&str, &str); 14] = [
     ("demo", include_str!("../../../assets/scenarios/demo.toml")),
     (
         "still",
@@ -55,6 +55,10 @@ const BUILTIN: [(&str, &str); 13] = [
     (
         "turntable",
         include_str!("../../../assets/scenarios/turntable.toml"),
+    ),
+    (
+        "chambercal",
+        include_str!("../../../assets/scenarios/chambercal.toml"),
     ),
 ];
 
@@ -111,7 +115,7 @@ fn default_gps_noise_m() -> f64 {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileEnvironment {
-    /// constant, duct (default) or chamber.
+    /// constant, duct (default), chamber (the seed's run) or chamber_cycles (a calibration profile).
     thermal: ThermalName,
     /// The room (duct) or the board (constant), °C; default 25.
     temp_c: Option<f64>,
@@ -123,6 +127,7 @@ enum ThermalName {
     Constant,
     Duct,
     Chamber,
+    ChamberCycles,
 }
 
 /// A segment's `motion`: serde reads the name, strum gives it back for messages.
@@ -440,13 +445,14 @@ pub fn parse(text: &str, file: &str) -> Result<Scenario> {
         scenario.environment = match e.thermal {
             ThermalName::Constant => ThermalEnvironment::Constant { temp_c },
             ThermalName::Duct => ThermalEnvironment::Duct { ambient_c: temp_c },
-            ThermalName::Chamber if e.temp_c.is_some() => {
+            ThermalName::Chamber | ThermalName::ChamberCycles if e.temp_c.is_some() => {
                 bail!(
                     "{}: the chamber runs its own profile; temp_c does not apply",
                     at.key("temp_c")
                 )
             }
             ThermalName::Chamber => ThermalEnvironment::Chamber,
+            ThermalName::ChamberCycles => ThermalEnvironment::ChamberCycles,
         };
     }
     if let Some(g) = &parsed.gps {

@@ -1,12 +1,23 @@
 //! The board's thermal environment (seed §4.4.3, §5.2.3, §6.5): what temperature the sensors
 //! are at, and how fast it changes — the ENC03's bias depends on both.
 //!
-//! Three environments:
+//! Four environments:
 //! - `Constant`: the board at a fixed temperature (an ideal lab);
 //! - `Duct`: the seed's board as built — a fan blows room air through a duct over all sensors
 //!   (§5.2.3), so they share one temperature, which follows the room air's slow fluctuations;
 //! - `Chamber`: the seed's temperature chamber run (§6.5): 60, 50, 40, 30, 20, 10 °C, 20 min
-//!   each, the chamber's two-point controller swinging the air ±3 °C around the set point.
+//!   each, the chamber's two-point controller swinging the air ±3 °C around the set point;
+//! - `ChamberCycles`: a calibration profile for the same chamber — the air ramped between
+//!   10 and 60 °C and back at 2 °C/min, 20 min held at each end, cycle after cycle (90 min
+//!   each). Why a calibration wants it (`calibrate temperature`): the ADXL210's in-run wander
+//!   (5.8 mg, a flicker over 1–1000 s, and its rate random walk) is as large as its whole
+//!   temperature effect over the seed's run, and the seed's one staircase, two hours long,
+//!   holds only a handful of independent stretches of it — every fit of that run keeps ~2 mg
+//!   of the wander in its curve. Cycles sweep the span again and again, so the wander, which
+//!   does not repeat, averages out of the fit while the temperature effect, which does,
+//!   stays; and the faster they come, the less of the random walk's power lies at their
+//!   period. 2 °C/min is a common chamber ramp rate; the board (90 s lag) trails the air by
+//!   3 °C on a ramp and settles within the 20 min holds (the seed's own hold time).
 //!
 //! In all of them the board warms itself after switch-on (the seed waited ≥ 20 min before
 //! measuring) and lags the air with its thermal mass. Figures the seed does not give are marked
@@ -31,25 +42,59 @@ pub const CHAMBER_HOLD_S: f64 = 1200.0;
 const CHAMBER_SWING_C: f64 = 3.0;
 const CHAMBER_SWING_PERIOD_S: f64 = 240.0;
 
+/// The cycling profile's end points, °C, its ramp rate, °C/s, and its hold at each end, s.
+pub const CYCLE_LOW_C: f64 = 10.0;
+pub const CYCLE_HIGH_C: f64 = 60.0;
+const CYCLE_RAMP_C_S: f64 = 2.0 / 60.0;
+const CYCLE_HOLD_S: f64 = 1200.0;
+
+/// One cycle of the profile: hold high, ramp down, hold low, ramp up, s.
+pub fn chamber_cycle_s() -> f64 {
+    2.0 * (CYCLE_HOLD_S + (CYCLE_HIGH_C - CYCLE_LOW_C) / CYCLE_RAMP_C_S)
+}
+
 /// Where the board is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ThermalEnvironment {
     Constant { temp_c: f64 },
     Duct { ambient_c: f64 },
     Chamber,
+    ChamberCycles,
 }
 
-/// The chamber air at time `t_s` of the run: set point plus the controller's triangle swing.
-pub fn chamber_air_c(t_s: f64) -> f64 {
-    let step =
-        ((t_s / CHAMBER_HOLD_S).floor().max(0.0) as usize).min(CHAMBER_SETPOINTS_C.len() - 1);
+/// The controller's triangle swing about its set point at time `t_s`, °C.
+fn controller_swing_c(t_s: f64) -> f64 {
     let phase = (t_s / CHAMBER_SWING_PERIOD_S).rem_euclid(1.0);
     let triangle = if phase < 0.5 {
         4.0 * phase - 1.0
     } else {
         3.0 - 4.0 * phase
     };
-    CHAMBER_SETPOINTS_C[step] + CHAMBER_SWING_C * triangle
+    CHAMBER_SWING_C * triangle
+}
+
+/// The chamber air at time `t_s` of the run: set point plus the controller's triangle swing.
+pub fn chamber_air_c(t_s: f64) -> f64 {
+    let step =
+        ((t_s / CHAMBER_HOLD_S).floor().max(0.0) as usize).min(CHAMBER_SETPOINTS_C.len() - 1);
+    CHAMBER_SETPOINTS_C[step] + controller_swing_c(t_s)
+}
+
+/// The cycling profile's air at time `t_s`: its set point (held high, ramped down, held low,
+/// ramped up) plus the same controller's swing.
+pub fn chamber_cycles_air_c(t_s: f64) -> f64 {
+    let ramp_s = (CYCLE_HIGH_C - CYCLE_LOW_C) / CYCLE_RAMP_C_S;
+    let s = t_s.max(0.0).rem_euclid(chamber_cycle_s());
+    let set = if s < CYCLE_HOLD_S {
+        CYCLE_HIGH_C
+    } else if s < CYCLE_HOLD_S + ramp_s {
+        CYCLE_HIGH_C - (s - CYCLE_HOLD_S) * CYCLE_RAMP_C_S
+    } else if s < 2.0 * CYCLE_HOLD_S + ramp_s {
+        CYCLE_LOW_C
+    } else {
+        CYCLE_LOW_C + (s - 2.0 * CYCLE_HOLD_S - ramp_s) * CYCLE_RAMP_C_S
+    };
+    set + controller_swing_c(t_s)
 }
 
 /// The temperatures at one sample.
@@ -92,6 +137,7 @@ impl ThermalModel {
             ThermalEnvironment::Constant { temp_c } => temp_c,
             ThermalEnvironment::Duct { ambient_c } => ambient_c + self.fluctuation_c,
             ThermalEnvironment::Chamber => chamber_air_c(t_s),
+            ThermalEnvironment::ChamberCycles => chamber_cycles_air_c(t_s),
         }
     }
 
@@ -152,6 +198,28 @@ mod tests {
                 "{set}: {lo}..{hi}"
             );
         }
+    }
+
+    #[test]
+    fn the_cycles_hold_each_end_and_ramp_between_at_two_degrees_a_minute() {
+        let cycle = chamber_cycle_s();
+        assert_eq!(cycle, 2.0 * (1200.0 + 1500.0));
+        let set = |t: f64| chamber_cycles_air_c(t) - controller_swing_c(t);
+        assert_eq!(set(600.0), CYCLE_HIGH_C);
+        assert!((set(1200.0 + 750.0) - 35.0).abs() < 1e-9);
+        assert_eq!(set(2700.0 + 600.0), CYCLE_LOW_C);
+        assert!((set(3900.0 + 750.0) - 35.0).abs() < 1e-9);
+        // The next cycle repeats the first (the controller's swing runs on its own period).
+        for t in [100.0, 2000.0, 4000.0] {
+            assert!((set(cycle + t) - set(t)).abs() < 1e-9, "{t}");
+        }
+        // Swing included, the air stays within the ends ± the swing.
+        let (lo, hi) = (0..(cycle as usize))
+            .map(|s| chamber_cycles_air_c(s as f64))
+            .fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(v), h.max(v)));
+        assert!(
+            (lo - (CYCLE_LOW_C - 3.0)).abs() < 0.05 && (hi - (CYCLE_HIGH_C + 3.0)).abs() < 0.05
+        );
     }
 
     #[test]
