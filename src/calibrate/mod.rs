@@ -268,14 +268,7 @@ fn temperature_table(s: &Series, f: &temperature::TemperatureFit) -> String {
             } else {
                 ""
             },
-            if f.lag_s > 0.0 {
-                format!(
-                    ", the sensor {:.0} s behind the board's temperature",
-                    f.lag_s
-                )
-            } else {
-                String::new()
-            }
+            f.lag_phrase()
         ),
     )
     .unwrap_or_default();
@@ -445,14 +438,7 @@ fn temperature_report(s: &Series, fits: &[temperature::TemperatureFit]) -> Strin
             } else {
                 String::new()
             },
-            if f.lag_s > 0.0 {
-                format!(
-                    ", the sensor {:.0} s behind the board's temperature",
-                    f.lag_s
-                )
-            } else {
-                String::new()
-            },
+            f.lag_phrase(),
             f.held_out_rms_si * u,
             f.uncompensated_rms_si * u,
             if f.held_out_rms_si > 0.0 {

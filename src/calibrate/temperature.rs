@@ -60,6 +60,20 @@ pub struct TemperatureFit {
     pub candidates: Vec<Candidate>,
 }
 
+impl TemperatureFit {
+    /// The fitted thermal lag in words for the report and the table's provenance ("" for none).
+    pub fn lag_phrase(&self) -> String {
+        if self.lag_s > 0.0 {
+            format!(
+                ", the sensor {:.0} s behind the board's temperature",
+                self.lag_s
+            )
+        } else {
+            String::new()
+        }
+    }
+}
+
 /// One-second means of the run: (t, T, dT/dt, six channels' zero readings).
 struct Seconds {
     /// Seconds left out for a non-finite temperature.
