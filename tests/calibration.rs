@@ -183,7 +183,7 @@ fn the_three_fits_chain_into_one_board_file_the_navigation_reads() {
     ]);
     assert!(ok, "{err}");
     assert!(out.contains("windows of known rate"), "{out}");
-    let (ok, _, err) = run(&[
+    let (ok, out, err) = run(&[
         "calibrate",
         "temperature",
         "--scenario",
@@ -198,6 +198,8 @@ fn the_three_fits_chain_into_one_board_file_the_navigation_reads() {
         t.to_str().unwrap(),
     ]);
     assert!(ok, "{err}");
+    // One staircase is one passage through the span: the report says the fit is thin.
+    assert!(out.contains("crossed its span 1 time(s)"), "{out}");
     let text = std::fs::read_to_string(&t).unwrap();
     for table in [
         "[calibration.accel]",
@@ -268,6 +270,40 @@ fn the_three_fits_chain_into_one_board_file_the_navigation_reads() {
         "{err}"
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn the_calibration_profile_finds_the_env05_lag_and_writes_it_for_the_navigation() {
+    let dir = std::env::temp_dir().join(format!("lowcost-cal-cycles-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let t = dir.join("t.toml");
+    let (ok, out, err) = run(&[
+        "calibrate",
+        "temperature",
+        "--scenario",
+        "chambercal",
+        "--rate",
+        "1",
+        "--seed",
+        "2",
+        "--board-out",
+        t.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    // Sixteen passages: no thin-fit note.
+    assert!(!out.contains("crossed its span"), "{out}");
+    // The ENV05 (wz) trails the board by the simulator's 100 s; the fit finds it within
+    // a fifth, and leaves the accelerometers, glued to the board, without a lag.
+    let cal = lowcost_ins::board::BoardDescription::load(&t)
+        .unwrap()
+        .spec
+        .calibration;
+    let lag = |k: usize| cal.temperature[k].as_ref().unwrap().lag_s;
+    assert!((lag(5) - 100.0).abs() < 20.0, "wz lag {} s\n{out}", lag(5));
+    for k in 0..3 {
+        assert_eq!(lag(k), 0.0, "channel {k}\n{out}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -449,5 +449,14 @@ fn temperature_report(s: &Series, fits: &[temperature::TemperatureFit]) -> Strin
         ));
     }
     out.push_str(&format!("  (model chosen per channel among degrees 0–{} with and without dT/dt, the sensor's thermal lag none or 10–{:.0} s, by 5-fold held-out error over {} s blocks)\n", temperature::MAX_DEGREE, temperature::max_grid_lag_s(), temperature::BLOCK_S));
+    let passages = temperature::span_passages(s);
+    if passages < temperature::FEW_PASSAGES {
+        out.push_str(&format!(
+            "  note: the board's temperature crossed its span {passages} time(s); a sensor's in-run wander \
+             that does not repeat stays in a curve fitted through so few passages (the seed's ADXL210: \
+             ×2–3 from its one staircase, ×12–38 from `chambercal`'s 16) — cycle the chamber \
+             several times over (README, \"Calibration\")\n"
+        ));
+    }
     out
 }

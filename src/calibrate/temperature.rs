@@ -487,6 +487,42 @@ pub fn fit(s: &Series) -> Result<Vec<TemperatureFit>> {
     Ok(fits)
 }
 
+/// How many times the board's temperature crossed its span during the run: passages
+/// between the span's lowest and highest quarters, so the controller's few degrees of swing
+/// about one set point count for nothing. The seed's staircase is one passage, `chambercal`
+/// sixteen.
+pub fn span_passages(s: &Series) -> usize {
+    let sec = seconds(s);
+    let (lo, hi) = sec
+        .temp_c
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(lo, hi), &t| (lo.min(t), hi.max(t)));
+    let (low, high) = (lo + 0.25 * (hi - lo), hi - 0.25 * (hi - lo));
+    let mut side: Option<bool> = None;
+    let mut passages = 0;
+    for &t in &sec.temp_c {
+        let now = if t <= low {
+            Some(false)
+        } else if t >= high {
+            Some(true)
+        } else {
+            None
+        };
+        if let Some(n) = now {
+            if side.is_some_and(|was| was != n) {
+                passages += 1;
+            }
+            side = Some(n);
+        }
+    }
+    passages
+}
+
+/// Below this many passages [`span_passages`] a fit is noted as thin: the accelerometers'
+/// in-run wander stays in its curve (README, "Calibration": ×2–3 from the seed's one
+/// staircase, ×12–38 from `chambercal`'s sixteen).
+pub const FEW_PASSAGES: usize = 4;
+
 /// How well the fitted models follow a simulated unit's true temperature effect over a run
 /// `measured_on` (the one they were fitted on, or another of the same unit): per channel
 /// (uncompensated rms, residual rms), both about their means (a Null removes the constant).
