@@ -6,8 +6,10 @@
 //! - every fitted figure compared with the unit's true one, in units of its stated
 //!   uncertainty (the zero offsets with the unit's true zero during the run — zero offset,
 //!   temperature effect and the wander of the moment, which no fit can split);
-//! - the chamber models compared with the unit's true temperature effect (the same run with
-//!   the wander off), as the residual against the uncompensated spread;
+//! - the chamber models, fitted on the calibration profile (`chambercal`), compared on the
+//!   seed's own chamber run with the unit's true temperature effect there (the same run with
+//!   the wander off), as the residual against the uncompensated spread — beside the models
+//!   fitted on that run itself;
 //! - the seed's static drift test (Table 4: Null, Initialize, 60 s without feedback at
 //!   300 Hz) run on the calibrated and the uncalibrated board.
 

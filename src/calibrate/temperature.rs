@@ -154,20 +154,8 @@ fn seconds(s: &Series) -> Seconds {
     out
 }
 
-/// One row of a model's design: (T − 25)/10 powers of the sensor's temperature `temp_c`
-/// (scaled for conditioning), then the board's dT/dt in °C/min.
-fn design_row(temp_c: f64, rate_c_s: f64, degree: usize, with_rate: bool) -> DVector<f64> {
-    let cols = degree + 1 + usize::from(with_rate);
-    DVector::from_fn(cols, |c, _| {
-        if c <= degree {
-            ((temp_c - 25.0) / 10.0).powi(c as i32)
-        } else {
-            rate_c_s * 60.0
-        }
-    })
-}
-
-/// The design matrix of a model over `rows`, the sensor at temperatures `temp_c`.
+/// The design matrix of a model over `rows`: (T − 25)/10 powers of the sensor's temperature
+/// `temp_c` (scaled for conditioning), then the board's dT/dt in °C/min.
 fn design(
     sec: &Seconds,
     temp_c: &[f64],
@@ -178,7 +166,11 @@ fn design(
     let cols = degree + 1 + usize::from(with_rate);
     DMatrix::from_fn(rows.len(), cols, |r, c| {
         let i = rows[r];
-        design_row(temp_c[i], sec.rate_c_s[i], degree, with_rate)[c]
+        if c <= degree {
+            ((temp_c[i] - 25.0) / 10.0).powi(c as i32)
+        } else {
+            sec.rate_c_s[i] * 60.0
+        }
     })
 }
 
@@ -193,7 +185,8 @@ fn lagged_c(sec: &Seconds, lag_s: f64) -> Vec<f64> {
         .collect()
 }
 
-/// The columns of the largest model: (T − 25)/10 to the power 0…[`MAX_DEGREE`], then dT/dt.
+/// The columns of the largest model: (T − 25)/10 to the power 0…[`MAX_DEGREE`], then dT/dt
+/// (as [`design`]).
 const FULL: usize = MAX_DEGREE + 2;
 
 /// Each fold's normal equations of the largest model — XᵀX, Xᵀy, yᵀy and the count — from
@@ -299,13 +292,10 @@ fn choose_structure(
     Some((best, candidates))
 }
 
-fn solve_least_squares(a: &DMatrix<f64>, y: &DVector<f64>) -> Option<DVector<f64>> {
+/// The least-squares solution of `a·x = y` by SVD (the design matrix itself, or a model's
+/// normal equations XᵀX·x = Xᵀy).
+fn solve(a: &DMatrix<f64>, y: &DVector<f64>) -> Option<DVector<f64>> {
     a.clone().svd(true, true).solve(y, 1e-12).ok()
-}
-
-/// The normal equations' solution (a few columns: the SVD of the small matrix).
-fn solve(xtx: &DMatrix<f64>, xty: &DVector<f64>) -> Option<DVector<f64>> {
-    solve_least_squares(xtx, xty)
 }
 
 /// The thermal lags the fit tries besides none, s: 10 s to 15 min in steps of √2 — from a
@@ -457,7 +447,7 @@ pub fn fit(s: &Series) -> Result<Vec<TemperatureFit>> {
         let temps = lagged_c(&sec, lag_s);
         let a = design(&sec, &temps, &all, degree, with_rate);
         let y = DVector::from_vec(y_all.clone());
-        let x = solve_least_squares(&a, &y).ok_or_else(singular)?;
+        let x = solve(&a, &y).ok_or_else(singular)?;
         let r = &y - &a * &x;
         let dof = (all.len() - x.len()).max(1) as f64;
         let s2 = r.norm_squared() / dof;
