@@ -396,11 +396,6 @@ impl Floor {
     }
 }
 
-/// The 95th percentile of the norm of a zero-mean 2-D Gaussian error of covariance `cov`, m.
-pub fn horizontal_p95_m(cov: &Matrix2<f64>) -> f64 {
-    horizontal_quantile_m(cov, 0.95)
-}
-
 /// The `prob` quantile (0–1) of the norm of a zero-mean 2-D Gaussian error of covariance
 /// `cov`: with its eigenvalues λ₁, λ₂ the probability inside radius r is
 /// 1 − (1/2π) ∫₀^2π exp(−r² / 2(λ₁cos²ψ + λ₂sin²ψ)) dψ (the disc in the whitened coordinates
@@ -452,6 +447,11 @@ fn predict_terms(p: &DMatrix<f64>, a: &DVector<f64>, q: &DVector<f64>) -> DMatri
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The 95th percentile of the norm of a zero-mean 2-D Gaussian error of covariance `cov`, m.
+    fn horizontal_p95_m(cov: &Matrix2<f64>) -> f64 {
+        horizontal_quantile_m(cov, 0.95)
+    }
     use crate::board::{BoardDescription, Channel};
     use crate::consts::STANDARD_GRAVITY_M_S2 as G;
 

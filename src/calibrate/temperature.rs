@@ -439,12 +439,14 @@ pub fn fit(s: &Series) -> Result<Vec<TemperatureFit>> {
             } else {
                 (lag, b)
             };
-            candidates = choose_structure(&sec, &lagged_c(&sec, lag_s), y_all, &fold_of)
+        }
+        let temps = lagged_c(&sec, lag_s);
+        if lag_s > 0.0 {
+            candidates = choose_structure(&sec, &temps, y_all, &fold_of)
                 .map(|(_, c)| c)
                 .unwrap_or_default();
         }
         let (degree, with_rate, held_out) = best;
-        let temps = lagged_c(&sec, lag_s);
         let a = design(&sec, &temps, &all, degree, with_rate);
         let y = DVector::from_vec(y_all.clone());
         let x = solve(&a, &y).ok_or_else(singular)?;

@@ -94,6 +94,10 @@ impl SensorModel {
     /// reading itself, or through the sensor's thermal lag where its model has one.
     fn sensor_temps_c(&mut self, t_s: f64, temp_c: f64) -> [f64; MOTION] {
         let cal = &self.board.calibration;
+        if cal.temperature.iter().all(Option::is_none) {
+            // No temperature model reads them (every uncalibrated record).
+            return [temp_c; MOTION];
+        }
         std::array::from_fn(|i| {
             let lag_s = cal.temperature[i].as_ref().map_or(0.0, |m| m.lag_s);
             self.sensor_temp[i].update(t_s, temp_c, lag_s)
