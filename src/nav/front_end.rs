@@ -43,6 +43,11 @@ impl FrontEnd {
         self.sensors.temp_ref_c()
     }
 
+    /// How long before its time the last record's motion happened, s (`latency`).
+    pub fn latency_s(&self) -> f64 {
+        self.sensors.latency_s()
+    }
+
     /// The last Null's mean specific force and rate, as the records now read them.
     pub fn null_means(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
         self.null_means

@@ -19,6 +19,7 @@ pub mod filter;
 pub mod frame;
 pub mod front_end;
 pub mod gps;
+pub mod latency;
 pub mod levelling;
 pub mod nulling;
 pub mod seed_mode;
@@ -292,7 +293,13 @@ impl Navigator {
     ) -> Option<nalgebra::Vector3<f64>> {
         let position_world_m = self.frame.place(fix);
         if let Some(f) = self.filter.as_mut() {
-            f.gps(fix, position_world_m, &mut self.filter_events);
+            // The records show the motion of `latency_s` before their time: the fix's moment
+            // is that much later on their clock.
+            let fix = crate::sample::GpsFix {
+                t_s: fix.t_s + self.front.latency_s(),
+                ..fix.clone()
+            };
+            f.gps(&fix, position_world_m, &mut self.filter_events);
             events.extend(self.filter_events.drain(..).map(NavEvent::Filter));
         }
         position_world_m
@@ -301,11 +308,14 @@ impl Navigator {
     /// Process one record; events (an Euler singularity, a rail) are appended to `events`.
     pub fn process(&mut self, reading: &Reading, events: &mut Vec<NavEvent>) -> NavState {
         let imu = self.front.process(reading, events);
-        let levelling = self.levelling.process(&imu, events);
+        // Every mode navigates the record as the moment it describes; what it shows is moved
+        // forward to the record's time (`latency`).
+        let latency_s = self.front.latency_s();
+        let levelling = self.levelling.process(&imu, latency_s, events);
         let filter = self.filter.as_mut().map(|f| {
             f.process(&imu, &mut self.filter_events);
             FilterState {
-                solution: f.solution(),
+                solution: f.solution_shown(&imu, latency_s),
                 diagnostics: *f.diagnostics(),
                 initialized: f.is_initialized(),
             }

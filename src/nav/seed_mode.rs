@@ -67,7 +67,14 @@ impl LevellingMode {
         self.initialized = true;
     }
 
-    pub fn process(&mut self, imu: &SiSample, events: &mut Vec<NavEvent>) -> LevellingState {
+    /// One record; the solution is shown moved forward by `latency_s`, the time its record's
+    /// motion happened before the record's time (`nav::latency`; 0 for a source in SI).
+    pub fn process(
+        &mut self,
+        imu: &SiSample,
+        latency_s: f64,
+        events: &mut Vec<NavEvent>,
+    ) -> LevellingState {
         let dt_s = self
             .previous
             .map_or(0.0, |(_, _, t)| (imu.t_s - t).max(0.0));
@@ -92,7 +99,8 @@ impl LevellingMode {
                     &rate_rad_s,
                     dt_s,
                 );
-                self.euler = EulerAngles::from_quaternion(&self.world_from_body);
+                // The Euler angles are only shown in this mechanisation: computed below, once,
+                // of the attitude shown.
             }
             Mechanisation::Euler => {
                 // As the seed did: one rate per record, summed.
@@ -121,7 +129,9 @@ impl LevellingMode {
         }
         self.previous = Some((rate_rad_s, accel_world_m_s2, imu.t_s));
 
-        LevellingState {
+        // Built in place and moved forward there (the state is returned by value at every
+        // record: no copy of the solution on the way).
+        let mut state = LevellingState {
             solution: Solution {
                 world_from_body: self.world_from_body,
                 angles: self.euler,
@@ -134,6 +144,12 @@ impl LevellingMode {
             },
             diagnostics,
             feedback_on: self.feedback_on,
+        };
+        let solution = &mut state.solution;
+        super::latency::move_forward(solution, imu, latency_s);
+        if self.mechanisation == Mechanisation::Quaternion || latency_s > 0.0 {
+            solution.angles = EulerAngles::from_quaternion(&solution.world_from_body);
         }
+        state
     }
 }

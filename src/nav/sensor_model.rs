@@ -54,6 +54,10 @@ pub struct SensorModel {
     temp_rate: TemperatureRate,
     /// Each motion sensor's own temperature, where its model gives it a thermal lag.
     sensor_temp: [ThermalLag; MOTION],
+    /// The board's anti-aliasing filters' delays, evened out across the channels (`latency`).
+    aligner: super::latency::ChannelAligner,
+    /// Whether the last record converted came in the board's ticks.
+    last_was_ticks: bool,
 }
 
 impl SensorModel {
@@ -76,7 +80,6 @@ impl SensorModel {
             }
         }
         Self {
-            board,
             zero_ticks,
             zero_temp_c,
             zero_rate_c_s: 0.0,
@@ -87,6 +90,19 @@ impl SensorModel {
             temp_ref_c: None,
             temp_rate: TemperatureRate::default(),
             sensor_temp: [ThermalLag::default(); MOTION],
+            aligner: super::latency::ChannelAligner::new(&board),
+            last_was_ticks: false,
+            board,
+        }
+    }
+
+    /// How long before its time the last record's motion happened, s: the board's filter
+    /// delay for its ticks (`latency`), 0 for an SI source (whose filters are not known).
+    pub fn latency_s(&self) -> f64 {
+        if self.last_was_ticks {
+            self.aligner.latency_s()
+        } else {
+            0.0
         }
     }
 
@@ -222,6 +238,7 @@ impl SensorModel {
 
     /// Convert one record.
     pub fn to_si(&mut self, reading: &Reading) -> SiSample {
+        self.last_was_ticks = matches!(reading, Reading::Ticks(_));
         match reading {
             Reading::Ticks(raw) => self.ticks_to_si(raw),
             Reading::Si(s) => self.si_corrected(s),
@@ -289,6 +306,12 @@ impl SensorModel {
             0.0
         };
         let sensor_temps = self.sensor_temps_c(raw.t_s, temp_c);
+        // The converter's samples of the six motion channels, aligned to the slowest filter
+        // (`latency`) before anything is subtracted: the zeros a Null adopts change the SI
+        // values from one record to the next, and the delay is the analog filters', in front
+        // of the converter.
+        let mut ticks: [f64; MOTION] = std::array::from_fn(|i| f64::from(raw.ticks[i]));
+        self.aligner.align(raw.t_s, &mut ticks);
         let si = |i: usize| {
             // The temperature model's change since the zero was found (or, for a zero never
             // found, its whole offset). The Null's temperature is the board's mean over its
@@ -297,7 +320,7 @@ impl SensorModel {
                 m.zero_si(sensor_temps[i], rate_c_s)
                     - self.zero_temp_c[i].map_or(0.0, |t_ref| m.zero_si(t_ref, 0.0))
             });
-            (f64::from(raw.ticks[i]) - self.zero_ticks[i]) * self.si_per_tick[i] - comp
+            (ticks[i] - self.zero_ticks[i]) * self.si_per_tick[i] - comp
         };
         let (accel, gyro) = self.corrected(
             Vector3::new(si(0), si(1), si(2)),

@@ -565,9 +565,25 @@ impl Filter {
 
     /// The current solution (identity and zeros before Initialize).
     pub fn solution(&self) -> Solution {
+        let mut s = self.solution_unangled();
+        s.angles = crate::attitude::EulerAngles::from_quaternion(&s.world_from_body);
+        s
+    }
+
+    /// The solution as shown after the record `imu`, whose motion happened `latency_s` before
+    /// its time: moved forward to the record's time (`nav::latency`).
+    pub fn solution_shown(&self, imu: &crate::sample::SiSample, latency_s: f64) -> Solution {
+        let mut s = self.solution_unangled();
+        crate::nav::latency::move_forward(&mut s, imu, latency_s);
+        s.angles = crate::attitude::EulerAngles::from_quaternion(&s.world_from_body);
+        s
+    }
+
+    /// The solution with its Euler angles left at zero, for the callers above to fill once.
+    fn solution_unangled(&self) -> Solution {
         Solution {
             world_from_body: self.world_from_body,
-            angles: crate::attitude::EulerAngles::from_quaternion(&self.world_from_body),
+            angles: crate::attitude::EulerAngles::default(),
             velocity_world_m_s: self.translation.velocity_world_m_s,
             position_world_m: self.translation.position_world_m,
             gyro_bias_body_rad_s: self.gyro_bias_total(),
