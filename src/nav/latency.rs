@@ -100,6 +100,11 @@ impl ChannelAligner {
         self.latency_s
     }
 
+    /// Whether a record has passed (a board without filters keeps none).
+    pub fn has_aligned(&self) -> bool {
+        self.len > 0
+    }
+
     /// The record at `t_s` with its six motion channels (the converter's samples, per
     /// channel), aligned in place to the slowest channel.
     pub fn align(&mut self, t_s: f64, values: &mut [f64; MOTION]) {

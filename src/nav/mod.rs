@@ -294,12 +294,19 @@ impl Navigator {
         let position_world_m = self.frame.place(fix);
         if let Some(f) = self.filter.as_mut() {
             // The records show the motion of `latency_s` before their time: the fix's moment
-            // is that much later on their clock.
-            let fix = crate::sample::GpsFix {
-                t_s: fix.t_s + self.front.latency_s(),
-                ..fix.clone()
+            // is that much later on their clock (a copy only where there is a delay).
+            let latency_s = self.front.latency_s();
+            let shifted;
+            let fix = if latency_s > 0.0 {
+                shifted = crate::sample::GpsFix {
+                    t_s: fix.t_s + latency_s,
+                    ..fix.clone()
+                };
+                &shifted
+            } else {
+                fix
             };
-            f.gps(&fix, position_world_m, &mut self.filter_events);
+            f.gps(fix, position_world_m, &mut self.filter_events);
             events.extend(self.filter_events.drain(..).map(NavEvent::Filter));
         }
         position_world_m

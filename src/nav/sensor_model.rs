@@ -56,8 +56,6 @@ pub struct SensorModel {
     sensor_temp: [ThermalLag; MOTION],
     /// The board's anti-aliasing filters' delays, evened out across the channels (`latency`).
     aligner: super::latency::ChannelAligner,
-    /// Whether the last record converted came in the board's ticks.
-    last_was_ticks: bool,
 }
 
 impl SensorModel {
@@ -91,15 +89,15 @@ impl SensorModel {
             temp_rate: TemperatureRate::default(),
             sensor_temp: [ThermalLag::default(); MOTION],
             aligner: super::latency::ChannelAligner::new(&board),
-            last_was_ticks: false,
             board,
         }
     }
 
     /// How long before its time the last record's motion happened, s: the board's filter
-    /// delay for its ticks (`latency`), 0 for an SI source (whose filters are not known).
+    /// delay for its ticks (`latency`), 0 for an SI source (whose filters are not known: its
+    /// records never pass the aligner).
     pub fn latency_s(&self) -> f64 {
-        if self.last_was_ticks {
+        if self.aligner.has_aligned() {
             self.aligner.latency_s()
         } else {
             0.0
@@ -238,7 +236,6 @@ impl SensorModel {
 
     /// Convert one record.
     pub fn to_si(&mut self, reading: &Reading) -> SiSample {
-        self.last_was_ticks = matches!(reading, Reading::Ticks(_));
         match reading {
             Reading::Ticks(raw) => self.ticks_to_si(raw),
             Reading::Si(s) => self.si_corrected(s),
