@@ -267,7 +267,8 @@ impl NavLoop {
                 self.last_t_s = t_s;
                 self.batch.push(NavRecord {
                     reading,
-                    state,
+                    // The batch's own copy: the navigator updates its state in place.
+                    state: *state,
                     truth,
                 });
                 if !self.events.is_empty() {

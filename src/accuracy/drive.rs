@@ -114,7 +114,8 @@ pub fn run(
             (Fed::Command(Command::Initialize), SourceItem::Command { t_s, .. }) => {
                 t_init = Some(t_s);
             }
-            (Fed::State(state), SourceItem::Sample { reading, truth }) => {
+            // A copy of the state: the navigator's covariance is read below.
+            (Fed::State(&state), SourceItem::Sample { reading, truth }) => {
                 let (Some(t0), Some(truth)) = (t_init, truth) else {
                     continue;
                 };

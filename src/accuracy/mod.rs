@@ -149,7 +149,8 @@ pub fn run(board: &Arc<BoardDescription>, scenario: &str, seed: u64) -> Result<R
                 }
             }
             SourceItem::Sample { reading, truth } => {
-                let Fed::State(state) = nav.feed(&item, &mut events) else {
+                // A copy of the state: the navigator's filter is read below.
+                let Fed::State(&state) = nav.feed(&item, &mut events) else {
                     continue;
                 };
                 events.clear();

@@ -97,7 +97,8 @@ pub fn run(board: &Arc<BoardDescription>, seed: u64, stance: bool) -> Result<Wal
             (Fed::Command(Command::Initialize), SourceItem::Command { .. }) => {
                 origin = last_truth;
             }
-            (Fed::State(state), SourceItem::Sample { truth, .. }) => {
+            // A copy of the state: the navigator's covariance is read below.
+            (Fed::State(&state), SourceItem::Sample { truth, .. }) => {
                 let Some(truth) = truth else { continue };
                 let p = truth.position_world_m;
                 if let Some(prev) = last_truth {

@@ -25,8 +25,7 @@
 
 use super::solution::Solution;
 use crate::board::{BoardSpec, CHANNELS};
-use crate::sample::SiSample;
-use nalgebra::UnitQuaternion;
+use nalgebra::{UnitQuaternion, Vector3};
 
 /// The motion channels: three accelerometers, three gyros (the order of `board::CHANNELS`).
 const MOTION: usize = 6;
@@ -194,22 +193,25 @@ impl ChannelAligner {
 }
 
 /// A mode's solution moved forward by `latency_s` from the moment its records describe to the
-/// record's time, in place: the attitude turned by the rate the mode corrects (bias and scale
-/// error off), the velocity and position moved by the acceleration it integrates. The Euler
-/// angles are left to the caller, which computes them once, of the attitude moved (they cost
-/// as much as the rest of this together). Nothing for a latency of 0 (a source in SI).
-pub fn move_forward(solution: &mut Solution, imu: &SiSample, latency_s: f64) {
+/// record's time, in place: the attitude turned by the body rate the mode integrated at that
+/// record (bias and scale error off), the velocity and position moved by the world
+/// acceleration it integrated (gravity off). Both are the mode's own, computed once for its
+/// step: nothing is corrected or rotated twice on a path that runs for every mode at every
+/// record. The Euler angles are left to the caller, which computes them once, of the attitude
+/// moved (they cost as much as the rest of this together). Nothing for a latency of 0 (a
+/// source in SI).
+pub fn move_forward(
+    solution: &mut Solution,
+    rate_body_rad_s: &Vector3<f64>,
+    accel_world_m_s2: &Vector3<f64>,
+    latency_s: f64,
+) {
     if latency_s <= 0.0 {
         return;
     }
-    let rate_body_rad_s = (nalgebra::Matrix3::identity() - solution.gyro_scale_error_body)
-        * (imu.gyro_body_rad_s - solution.gyro_bias_body_rad_s);
-    let accel_world_m_s2 = solution.world_from_body
-        * (imu.accel_body_m_s2 - solution.accel_bias_body_m_s2)
-        + super::strapdown::gravity_world_m_s2();
     // The turn over a few milliseconds is small (0.08 rad at 2000 °/s over 2.25 ms): the
-    // rotation's quaternion by its series to the fourth order, no trigonometry on a path that
-    // runs for every mode at every record (its error is |θ/2|⁴/24 of that turn's, 2e-7 there).
+    // rotation's quaternion by its series to the fourth order, no trigonometry (its error is
+    // |θ/2|⁴/24 of that turn's, 2e-7 there).
     let half = rate_body_rad_s * (0.5 * latency_s);
     let h2 = half.norm_squared();
     let turn =
@@ -225,7 +227,6 @@ pub fn move_forward(solution: &mut Solution, imu: &SiSample, latency_s: f64) {
 mod tests {
     use super::*;
     use crate::board::Channel;
-    use nalgebra::Vector3;
 
     #[test]
     fn the_seed_boards_filters_delay_its_channels_by_4_5_and_9_ms() {
@@ -324,26 +325,18 @@ mod tests {
     fn a_solution_is_predicted_along_its_rate_and_acceleration() {
         let solution = Solution {
             velocity_world_m_s: Vector3::new(10.0, 0.0, 0.0),
-            gyro_bias_body_rad_s: Vector3::new(0.0, 0.0, 0.1),
             ..Solution::default()
         };
-        let imu = SiSample {
-            seq: 0,
-            t_s: 0.0,
-            // 1 m/s² forward on top of gravity, 1.1 rad/s of yaw of which 0.1 is bias.
-            accel_body_m_s2: Vector3::new(1.0, 0.0, crate::consts::STANDARD_GRAVITY_M_S2),
-            gyro_body_rad_s: Vector3::new(0.0, 0.0, 1.1),
-            mag_body_ut: None,
-            temp_c: None,
-        };
+        // 1 m/s² forward, 1 rad/s of yaw, as a mode integrated them.
+        let (rate, accel) = (Vector3::new(0.0, 0.0, 1.0), Vector3::new(1.0, 0.0, 0.0));
         let mut p = solution;
-        move_forward(&mut p, &imu, 0.01);
+        move_forward(&mut p, &rate, &accel, 0.01);
         let angles = crate::attitude::EulerAngles::from_quaternion(&p.world_from_body);
         assert!((angles.heading_rad.abs() - 0.01).abs() < 1e-12);
         assert!((p.velocity_world_m_s - Vector3::new(10.01, 0.0, 0.0)).norm() < 1e-12);
         assert!((p.position_world_m - Vector3::new(0.10005, 0.0, 0.0)).norm() < 1e-12);
         let mut unmoved = solution;
-        move_forward(&mut unmoved, &imu, 0.0);
+        move_forward(&mut unmoved, &rate, &accel, 0.0);
         assert_eq!(unmoved, solution);
     }
 }

@@ -174,14 +174,12 @@ impl NavState {
 }
 
 /// What [`Navigator::feed`] made of an item.
-// Returned and matched at once, never stored: boxing the state would allocate per record.
-#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
-pub enum Fed {
+pub enum Fed<'a> {
     /// A command was applied.
     Command(Command),
-    /// A sample was navigated.
-    State(NavState),
+    /// A sample was navigated: the navigator's state after it (a copy where it is kept).
+    State(&'a NavState),
     /// Passed on to the caller (a GPS epoch, after the filter used it; a source's note).
     Passed,
 }
@@ -195,11 +193,13 @@ pub struct Navigator {
     initialized: bool,
     filter_events: Vec<FilterEvent>,
     frame: frame::LocalFrame,
+    /// The state after the latest record, updated in place by `process`.
+    state: NavState,
 }
 
 impl Navigator {
     pub fn new(board: crate::board::BoardSpec, settings: NavSettings) -> Self {
-        Self {
+        let mut nav = Self {
             front: FrontEnd::new(board, settings.level_null),
             levelling: LevellingMode::new(
                 settings.mechanisation,
@@ -216,7 +216,31 @@ impl Navigator {
             initialized: false,
             filter_events: Vec::new(),
             frame: frame::LocalFrame::default(),
-        }
+            state: NavState {
+                imu: SiSample {
+                    seq: 0,
+                    t_s: 0.0,
+                    accel_body_m_s2: nalgebra::Vector3::zeros(),
+                    gyro_body_rad_s: nalgebra::Vector3::zeros(),
+                    mag_body_ut: None,
+                    temp_c: None,
+                },
+                nulling: false,
+                initialized: false,
+                levelling: LevellingState::default(),
+                filter: None,
+                cockpit: settings.cockpit,
+                origin: None,
+            },
+        };
+        // Every part is overwritten at each record and only read after one: the filter's part
+        // exists from the start so `process` can write it in place.
+        nav.state.filter = nav.filter.as_ref().map(|f| FilterState {
+            solution: f.solution(),
+            diagnostics: *f.diagnostics(),
+            initialized: f.is_initialized(),
+        });
+        nav
     }
 
     /// The world frame every position is in.
@@ -269,7 +293,7 @@ impl Navigator {
     /// The one loop body every consumer of a source shares (the pipeline, `drift`, `bench`,
     /// `accuracy`): a command is applied, a sample navigated, anything else handed back.
     /// Events go to `events`.
-    pub fn feed(&mut self, item: &SourceItem, events: &mut Vec<NavEvent>) -> Fed {
+    pub fn feed(&mut self, item: &SourceItem, events: &mut Vec<NavEvent>) -> Fed<'_> {
         match item {
             SourceItem::Command { command, .. } => {
                 events.extend(self.command(*command));
@@ -313,30 +337,28 @@ impl Navigator {
     }
 
     /// Process one record; events (an Euler singularity, a rail) are appended to `events`.
-    pub fn process(&mut self, reading: &Reading, events: &mut Vec<NavEvent>) -> NavState {
+    pub fn process(&mut self, reading: &Reading, events: &mut Vec<NavEvent>) -> &NavState {
         let imu = self.front.process(reading, events);
         // Every mode navigates the record as the moment it describes; what it shows is moved
         // forward to the record's time (`latency`).
         let latency_s = self.front.latency_s();
-        let levelling = self.levelling.process(&imu, latency_s, events);
-        let filter = self.filter.as_mut().map(|f| {
+        // The state (1.8 kB with the filter's aid records) is updated where it lives, each
+        // mode writing its own part: built and returned by value it was copied four times a
+        // record, a tenth of the navigation's time (`bench`).
+        let state = &mut self.state;
+        state.imu = imu;
+        state.nulling = self.front.nulling();
+        state.initialized = self.initialized;
+        state.cockpit = self.cockpit;
+        state.origin = self.frame.origin();
+        self.levelling
+            .process(&imu, latency_s, events, &mut state.levelling);
+        if let (Some(f), Some(shown)) = (self.filter.as_mut(), state.filter.as_mut()) {
             f.process(&imu, &mut self.filter_events);
-            FilterState {
-                solution: f.solution_shown(&imu, latency_s),
-                diagnostics: *f.diagnostics(),
-                initialized: f.is_initialized(),
-            }
-        });
-        events.extend(self.filter_events.drain(..).map(NavEvent::Filter));
-        NavState {
-            imu,
-            nulling: self.front.nulling(),
-            initialized: self.initialized,
-            levelling,
-            filter,
-            cockpit: self.cockpit,
-            origin: self.frame.origin(),
+            f.show(latency_s, shown);
         }
+        events.extend(self.filter_events.drain(..).map(NavEvent::Filter));
+        &self.state
     }
 }
 

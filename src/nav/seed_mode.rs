@@ -13,7 +13,7 @@ use crate::sample::SiSample;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// What the levelling mode adds to its solution.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LevellingState {
     pub solution: Solution,
     pub diagnostics: LevellingDiagnostics,
@@ -67,14 +67,17 @@ impl LevellingMode {
         self.initialized = true;
     }
 
-    /// One record; the solution is shown moved forward by `latency_s`, the time its record's
-    /// motion happened before the record's time (`nav::latency`; 0 for a source in SI).
+    /// One record, its state written into `shown` (in place: the navigator's state is updated,
+    /// not rebuilt and copied, at every record). The solution is shown moved forward by
+    /// `latency_s`, the time its record's motion happened before the record's time
+    /// (`nav::latency`; 0 for a source in SI).
     pub fn process(
         &mut self,
         imu: &SiSample,
         latency_s: f64,
         events: &mut Vec<NavEvent>,
-    ) -> LevellingState {
+        shown: &mut LevellingState,
+    ) {
         let dt_s = self
             .previous
             .map_or(0.0, |(_, _, t)| (imu.t_s - t).max(0.0));
@@ -129,9 +132,7 @@ impl LevellingMode {
         }
         self.previous = Some((rate_rad_s, accel_world_m_s2, imu.t_s));
 
-        // Built in place and moved forward there (the state is returned by value at every
-        // record: no copy of the solution on the way).
-        let mut state = LevellingState {
+        *shown = LevellingState {
             solution: Solution {
                 world_from_body: self.world_from_body,
                 angles: self.euler,
@@ -145,11 +146,10 @@ impl LevellingMode {
             diagnostics,
             feedback_on: self.feedback_on,
         };
-        let solution = &mut state.solution;
-        super::latency::move_forward(solution, imu, latency_s);
+        let solution = &mut shown.solution;
+        super::latency::move_forward(solution, &rate_rad_s, &accel_world_m_s2, latency_s);
         if self.mechanisation == Mechanisation::Quaternion || latency_s > 0.0 {
             solution.angles = EulerAngles::from_quaternion(&solution.world_from_body);
         }
-        state
     }
 }

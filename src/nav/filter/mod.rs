@@ -570,13 +570,19 @@ impl Filter {
         s
     }
 
-    /// The solution as shown after the record `imu`, whose motion happened `latency_s` before
-    /// its time: moved forward to the record's time (`nav::latency`).
-    pub fn solution_shown(&self, imu: &crate::sample::SiSample, latency_s: f64) -> Solution {
-        let mut s = self.solution_unangled();
-        crate::nav::latency::move_forward(&mut s, imu, latency_s);
+    /// The filter's state as shown after a record, written into `shown` (in place, as
+    /// the navigator keeps it). The record's motion happened `latency_s` before its time: the
+    /// solution is moved forward to the record's time (`nav::latency`).
+    pub fn show(&self, latency_s: f64, shown: &mut crate::nav::FilterState) {
+        shown.solution = self.solution_unangled();
+        let s = &mut shown.solution;
+        // By the rate and acceleration the record was integrated with (none yet: unmoved).
+        if let Some((rate_body_rad_s, accel_world_m_s2, _)) = &self.previous {
+            crate::nav::latency::move_forward(s, rate_body_rad_s, accel_world_m_s2, latency_s);
+        }
         s.angles = crate::attitude::EulerAngles::from_quaternion(&s.world_from_body);
-        s
+        shown.diagnostics = self.diagnostics;
+        shown.initialized = self.is_initialized();
     }
 
     /// The solution with its Euler angles left at zero, for the callers above to fill once.

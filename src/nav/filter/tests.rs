@@ -822,7 +822,8 @@ fn the_reported_sigma_is_the_covariances_at_every_record() {
     let (mut nav, mut source) = crate::accuracy::simulated(&board, scenario, 3, settings);
     let (mut events, mut checked) = (Vec::new(), 0u64);
     while let Some(item) = source.next_item().unwrap() {
-        if let Fed::State(state) = nav.feed(&item, &mut events) {
+        // A copy of the state: the navigator's covariance is read beside it.
+        if let Fed::State(&state) = nav.feed(&item, &mut events) {
             let f = state.filter.unwrap();
             if f.initialized {
                 let p = nav.filter().unwrap().covariance();
