@@ -189,11 +189,10 @@ pub struct Navigator {
     front: FrontEnd,
     levelling: LevellingMode,
     filter: Option<Filter>,
-    cockpit: ModeId,
-    initialized: bool,
     filter_events: Vec<FilterEvent>,
     frame: frame::LocalFrame,
-    /// The state after the latest record, updated in place by `process`.
+    /// The state after the latest record, updated in place by `process` (it also holds which
+    /// mode the Cockpit follows and whether Initialize was given).
     state: NavState,
 }
 
@@ -212,8 +211,6 @@ impl Navigator {
                     ..f
                 })
             }),
-            cockpit: settings.cockpit,
-            initialized: false,
             filter_events: Vec::new(),
             frame: frame::LocalFrame::default(),
             state: NavState {
@@ -233,8 +230,8 @@ impl Navigator {
                 origin: None,
             },
         };
-        // Every part is overwritten at each record and only read after one: the filter's part
-        // exists from the start so `process` can write it in place.
+        // Each record's parts are overwritten by `process` and only read after it: the
+        // filter's part exists from the start so `process` can write it in place.
         nav.state.filter = nav.filter.as_ref().map(|f| FilterState {
             solution: f.solution(),
             diagnostics: *f.diagnostics(),
@@ -269,7 +266,7 @@ impl Navigator {
             }),
             Command::Initialize => {
                 self.levelling.initialize();
-                self.initialized = true;
+                self.state.initialized = true;
                 let mut events = vec![NavEvent::Initialized {
                     temp_ref_c: self.front.temp_ref_c(),
                 }];
@@ -348,8 +345,6 @@ impl Navigator {
         let state = &mut self.state;
         state.imu = imu;
         state.nulling = self.front.nulling();
-        state.initialized = self.initialized;
-        state.cockpit = self.cockpit;
         state.origin = self.frame.origin();
         self.levelling
             .process(&imu, latency_s, events, &mut state.levelling);
