@@ -112,7 +112,10 @@ pub fn sim_source(args: &SimArgs, feedback: bool, board: BoardDescription) -> Re
             duration_s,
             seed: args.seed,
             powered_before_s: DEFAULT_POWERED_BEFORE_S,
-            errors: ErrorSwitches::default(),
+            errors: ErrorSwitches {
+                earth_rotation: args.earth_rotation == OnOff::On,
+                ..ErrorSwitches::default()
+            },
             feedback,
         },
     ))
@@ -156,8 +159,14 @@ pub fn sim_session(args: &RunArgs) -> Result<Session> {
 /// The navigation settings of a run. The seed's board (a source with DAQ ticks) is nulled the
 /// seed's way — still and level — and its filter takes its noise from the board description;
 /// an SI source (a log, a serial IMU) is nulled still only (its tilt is kept as the tilt) and
-/// its filter measures its white noise in that rest window.
-pub fn nav_settings(nav: &NavArgs, board: &BoardDescription, seed_board: bool) -> NavSettings {
+/// its filter measures its white noise in that rest window. The latitude for the Earth's
+/// rotation is `--latitude`'s, else the source's site (the simulator's), else the first fix's.
+pub fn nav_settings(
+    nav: &NavArgs,
+    board: &BoardDescription,
+    seed_board: bool,
+    site: crate::source::Site,
+) -> NavSettings {
     let filter = (nav.filter == OnOff::On).then(|| {
         let mut f = if seed_board {
             FilterSettings::from_board(board)
@@ -173,10 +182,24 @@ pub fn nav_settings(nav: &NavArgs, board: &BoardDescription, seed_board: bool) -
                 ..f.noise.bias_figures()
             });
         }
+        if let Some(given) = nav.imu_bias {
+            f.noise = f.noise.with_bias_instability(
+                (given.gyro_deg_h / 3600.0).to_radians(),
+                given.accel_ug * 1e-6 * crate::consts::STANDARD_GRAVITY_M_S2,
+            );
+        }
+        if let Some(given) = nav.imu_scale {
+            f.gyro_scale_sigma = given.gyro_ppm * 1e-6;
+            f.accel_scale_sigma = given.accel_ppm * 1e-6;
+        }
         if let Some([x, y, z]) = nav.lever_arm {
             f.gps.lever_arm_body_m = nalgebra::Vector3::new(x, y, z);
         }
         f.gps.non_holonomic = nav.nhc == OnOff::On;
+        f.earth = match nav.latitude_deg {
+            Some(lat) => crate::nav::earth::EarthRotation::AtLatitude(lat),
+            None => crate::nav::earth::EarthRotation::for_site(site),
+        };
         if nav.stance == OnOff::On {
             f.stance = Some(crate::nav::filter::stance::StanceSettings::default());
         }
@@ -233,7 +256,8 @@ pub fn run_session(
         source
     };
 
-    let nav_settings = nav_settings(&nav, &board.description, channels.ticks);
+    let site = source.site();
+    let nav_settings = nav_settings(&nav, &board.description, channels.ticks, site);
     let modes = nav_settings.modes();
     let recording = sink::open(target.clone(), default_blueprint(channels, truth, &modes))?;
     if delivery == Delivery::Lossless {

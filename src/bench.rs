@@ -273,7 +273,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let spec = BoardSpec::seed_board();
     let levelling_only = NavSettings::default();
     let both = NavSettings {
-        filter: Some(FilterSettings::from_board(&BoardDescription::seed())),
+        // At the simulator's site, as a run of the main job is (the Earth's rotation).
+        filter: Some(FilterSettings {
+            earth: crate::nav::earth::EarthRotation::AtLatitude(
+                crate::source::sim::gps::SIM_ORIGIN.lat_deg,
+            ),
+            ..FilterSettings::from_board(&BoardDescription::seed())
+        }),
         cockpit: ModeId::Filter,
         ..NavSettings::default()
     };

@@ -224,6 +224,10 @@ pub struct SimArgs {
     /// Random seed of the simulated board (sensor errors and noise): same seed, same recording.
     #[arg(long, default_value_t = DEFAULT_SEED, allow_negative_numbers = true, value_parser = clap::value_parser!(u64))]
     pub seed: u64,
+    /// The Earth's rotation at the simulator's site (47.4° N) in the gyros and the Coriolis
+    /// force in the accelerometers (on), or the seed's non-rotating Earth (off).
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    pub earth_rotation: OnOff,
 }
 
 impl SimArgs {
@@ -260,6 +264,16 @@ pub struct NavArgs {
     /// measured in the Null's rest window for any other source.
     #[arg(long, value_name = "GYRO,ACCEL", value_parser = parse_imu_noise)]
     pub imu_noise: Option<ImuNoise>,
+    /// The filter's in-run bias instability, GYRO,ACCEL in °/h and µg (a datasheet's bias
+    /// stability), e.g. 0.027,15 for a navigation-grade IMU; default: the board description's
+    /// for the seed's board, a consumer MEMS part's (18 °/h, 200 µg) for any other source.
+    #[arg(long, value_name = "GYRO,ACCEL", value_parser = parse_imu_bias)]
+    pub imu_bias: Option<ImuBias>,
+    /// The filter's scale-factor uncertainty, GYRO,ACCEL in ppm (a datasheet's sensitivity
+    /// error and nonlinearity), e.g. 300,300 for a navigation-grade IMU; default: the board
+    /// description's for the seed's board, a consumer MEMS part's 2 % (20000) for any other.
+    #[arg(long, value_name = "GYRO,ACCEL", value_parser = parse_imu_scale)]
+    pub imu_scale: Option<ImuScale>,
     /// Where the GPS antenna sits from the IMU, X,Y,Z in metres in the board's frame (x right,
     /// y forward, z up), e.g. 0.30,0.14,0.18; default: the board file's `[mounting]
     /// gps_antenna_body_m` for the seed's board, zero for any other source.
@@ -273,6 +287,23 @@ pub struct NavArgs {
     /// strapped to a foot, e.g. `--scenario foot`.
     #[arg(long, value_enum, default_value_t = OnOff::Off)]
     pub stance: OnOff,
+    /// Where the board is, latitude in degrees (north positive), for the Earth's rotation
+    /// (15 °/h: what a navigation-grade gyro reads most); default: the first GPS fix's, the
+    /// simulator's site for a simulation, and none (a non-rotating Earth) without either.
+    #[arg(long = "latitude", value_name = "DEG", value_parser = parse_latitude, allow_hyphen_values = true)]
+    pub latitude_deg: Option<f64>,
+}
+
+fn parse_latitude(s: &str) -> Result<f64, String> {
+    let lat: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("the latitude {s:?} is not a number (degrees, north positive)"))?;
+    if lat.is_finite() && lat.abs() <= 90.0 {
+        Ok(lat)
+    } else {
+        Err(format!("the latitude {lat}° must be within ±90°"))
+    }
 }
 
 /// White-noise densities given on the command line.
@@ -280,6 +311,79 @@ pub struct NavArgs {
 pub struct ImuNoise {
     pub gyro_deg_s_rt_hz: f64,
     pub accel_ug_rt_hz: f64,
+}
+
+/// In-run bias instabilities given on the command line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImuBias {
+    pub gyro_deg_h: f64,
+    pub accel_ug: f64,
+}
+
+/// Scale-factor uncertainties given on the command line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImuScale {
+    pub gyro_ppm: f64,
+    pub accel_ppm: f64,
+}
+
+/// Two positive numbers `A,B`, each at most its bound: `what` names them for the messages.
+fn parse_pair(
+    s: &str,
+    what: [&str; 2],
+    max: [f64; 2],
+    example: &str,
+) -> Result<(f64, f64), String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let [a, b] = parts[..] else {
+        return Err(format!(
+            "{s:?}: expected GYRO,ACCEL ({}, {}), e.g. {example}",
+            what[0], what[1]
+        ));
+    };
+    let num = |v: &str, what: &str, max: f64| -> Result<f64, String> {
+        let x: f64 = v
+            .parse()
+            .map_err(|_| format!("{what} {v:?} is not a number"))?;
+        if x.is_finite() && x > 0.0 && x <= max {
+            Ok(x)
+        } else {
+            Err(format!("{what} {v} must be positive and at most {max}"))
+        }
+    };
+    Ok((num(a, what[0], max[0])?, num(b, what[1], max[1])?))
+}
+
+fn parse_imu_bias(s: &str) -> Result<ImuBias, String> {
+    let (gyro_deg_h, accel_ug) = parse_pair(
+        s,
+        [
+            "the gyro bias instability (°/h)",
+            "the accelerometer bias instability (µg)",
+        ],
+        [3600.0, 1e5],
+        "0.027,15",
+    )?;
+    Ok(ImuBias {
+        gyro_deg_h,
+        accel_ug,
+    })
+}
+
+fn parse_imu_scale(s: &str) -> Result<ImuScale, String> {
+    let (gyro_ppm, accel_ppm) = parse_pair(
+        s,
+        [
+            "the gyro scale-factor error (ppm)",
+            "the accelerometer scale-factor error (ppm)",
+        ],
+        [1e5, 1e5],
+        "300,300",
+    )?;
+    Ok(ImuScale {
+        gyro_ppm,
+        accel_ppm,
+    })
 }
 
 fn parse_imu_noise(s: &str) -> Result<ImuNoise, String> {
@@ -665,6 +769,7 @@ impl RunArgs {
                 duration: duration_s,
                 board: None,
                 seed: 1,
+                earth_rotation: OnOff::On,
             },
             nav: NavArgs {
                 feedback: if feedback { OnOff::On } else { OnOff::Off },
@@ -672,9 +777,12 @@ impl RunArgs {
                 filter: OnOff::On,
                 cockpit: CockpitMode::Filter,
                 imu_noise: None,
+                imu_bias: None,
+                imu_scale: None,
                 lever_arm: None,
                 nhc: OnOff::Off,
                 stance: OnOff::Off,
+                latitude_deg: None,
             },
             out: OutputArgs::to_file(save),
         }
@@ -841,6 +949,49 @@ mod tests {
         ] {
             let e = arm(bad).unwrap_err().to_string();
             assert!(e.contains(why), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn an_imus_bias_scale_and_latitude_are_read_with_their_ranges() {
+        let import = |flag: &str, v: &str| match parse(&["import", "log.csv", flag, v]) {
+            Ok(Cli {
+                command: Some(Cmd::Import(i)),
+                ..
+            }) => Ok(i.nav),
+            Ok(_) => panic!("not an import"),
+            Err(e) => Err(e.to_string()),
+        };
+        let nav = import("--imu-bias", "0.027,15").unwrap();
+        assert_eq!(
+            nav.imu_bias,
+            Some(ImuBias {
+                gyro_deg_h: 0.027,
+                accel_ug: 15.0
+            })
+        );
+        let nav = import("--imu-scale", "300,250").unwrap();
+        assert_eq!(
+            nav.imu_scale,
+            Some(ImuScale {
+                gyro_ppm: 300.0,
+                accel_ppm: 250.0
+            })
+        );
+        assert_eq!(
+            import("--latitude", "-33.9").unwrap().latitude_deg,
+            Some(-33.9)
+        );
+        for (flag, bad, why) in [
+            ("--imu-bias", "0.027", "expected GYRO,ACCEL"),
+            ("--imu-bias", "0,15", "must be positive"),
+            ("--imu-bias", "1,x", "is not a number"),
+            ("--imu-scale", "300,200000", "at most 100000"),
+            ("--latitude", "91", "within ±90°"),
+            ("--latitude", "north", "not a number"),
+        ] {
+            let e = import(flag, bad).unwrap_err();
+            assert!(e.contains(why), "{flag} {bad}: {e}");
         }
     }
 

@@ -22,6 +22,16 @@ pub const WGS84_A_M: f64 = 6_378_137.0;
 pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
 /// First eccentricity squared, e² = f (2 − f).
 pub const WGS84_E2: f64 = WGS84_F * (2.0 - WGS84_F);
+/// WGS-84 angular velocity of the Earth, rad/s (15.04 °/h: one turn per sidereal day).
+pub const WGS84_EARTH_RATE_RAD_S: f64 = 7.292_115e-5;
+
+/// The Earth's rotation in the local east-north-up frame at latitude `lat_deg`, rad/s:
+/// Ω (0, cos φ, sin φ) — a north part a level gyro sees as its heading turns, and an up part
+/// that every heading sees alike.
+pub fn earth_rate_enu_rad_s(lat_deg: f64) -> Vector3<f64> {
+    let (s, c) = lat_deg.to_radians().sin_cos();
+    Vector3::new(0.0, c, s) * WGS84_EARTH_RATE_RAD_S
+}
 
 /// A position as latitude, longitude (degrees) and height (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -148,6 +158,28 @@ impl EnuChange {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_earth_rate_is_all_north_at_the_equator_and_all_up_at_the_pole() {
+        let eq = earth_rate_enu_rad_s(0.0);
+        assert!((eq - Vector3::new(0.0, WGS84_EARTH_RATE_RAD_S, 0.0)).norm() < 1e-18);
+        let pole = earth_rate_enu_rad_s(90.0);
+        assert!((pole - Vector3::new(0.0, 0.0, WGS84_EARTH_RATE_RAD_S)).norm() < 1e-18);
+        // 15.04 °/h whatever the latitude; at 47.4° N, 10.18 °/h north and 11.07 °/h up.
+        let zurich = earth_rate_enu_rad_s(47.4);
+        let deg_h = |v: f64| v.to_degrees() * 3600.0;
+        assert!((deg_h(zurich.norm()) - 15.041).abs() < 1e-3);
+        assert!(
+            (deg_h(zurich.y) - 10.181).abs() < 1e-3,
+            "{}",
+            deg_h(zurich.y)
+        );
+        assert!(
+            (deg_h(zurich.z) - 11.072).abs() < 1e-3,
+            "{}",
+            deg_h(zurich.z)
+        );
+    }
 
     const ETH: Geodetic = Geodetic {
         lat_deg: 47.3763,

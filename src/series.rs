@@ -273,6 +273,7 @@ impl Series {
             duration: args.duration,
             board: args.board.clone(),
             seed: args.seed,
+            earth_rotation: crate::cli::OnOff::On,
         };
         let board = crate::app::sim_board(&sim)?;
         let mut source = crate::app::sim_source(&sim, false, board.description.clone())?;

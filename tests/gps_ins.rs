@@ -132,34 +132,50 @@ fn the_gps_the_truth_and_the_estimate_share_the_navigations_world() {
     assert!(rms < 1.5, "the filter's position RMS {rms:.2} m");
 }
 
-/// A data set in the layout of the GNSS/INS toolboxes (KF-GINS's): angle and velocity
-/// increments in FRD without a header, at 200 Hz, and a position-only GNSS file with its σ —
-/// of a car parked facing 120° (no compass, nothing declared), then driving a rectangle at
-/// 10 m/s. Imported as a user would, with the README's mapping: the heading stays unknown
-/// until the course between fixes gives it, and the position stays below the fixes' noise.
-#[test]
-fn a_toolbox_data_set_of_increments_and_positions_only_navigates_from_an_unknown_heading() {
-    use lowcost_ins::geodesy::{Geodetic, geodetic_at};
+/// An IMU's figures for a generated data set: white noise densities and constant biases
+/// (FRD body axes).
+struct ImuFigures {
+    gyro_noise_rad_s_rt_hz: f64,
+    accel_noise_m_s2_rt_hz: f64,
+    gyro_bias_rad_s: nalgebra::Vector3<f64>,
+    accel_bias_m_s2: nalgebra::Vector3<f64>,
+}
+
+/// Where the generated data sets lie (Wuhan, where KF-GINS's was recorded).
+const TOOLBOX_ORIGIN: lowcost_ins::geodesy::Geodetic = lowcost_ins::geodesy::Geodetic {
+    lat_deg: 30.5,
+    lon_deg: 114.3,
+    alt_m: 20.0,
+};
+
+/// The true path of a generated data set: (t s, east m, north m, heading °) per sample.
+type TruePath = Vec<(f64, f64, f64, f64)>;
+
+/// Writes `imu.txt` (angle and velocity increments in FRD, no header, 200 Hz) and `gnss.txt`
+/// (1 Hz positions with their σ) into `dir`, in the layout of the GNSS/INS toolboxes
+/// (KF-GINS's), of a car parked facing 120° for 10 s, then driving a rectangle at 10 m/s
+/// for `seconds` in all — on the turning Earth, as every real data set is.
+fn write_toolbox_data_set(
+    dir: &std::path::Path,
+    imu_figures: &ImuFigures,
+    fix_sigma_m: f64,
+    seconds: f64,
+) -> TruePath {
+    use lowcost_ins::geodesy::geodetic_at;
     use nalgebra::Vector3;
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal};
     use std::fmt::Write;
 
-    let dir = tempfile::tempdir().unwrap();
-    let (rate_hz, seconds, g): (f64, f64, f64) = (200.0, 120.0, 9.80665);
+    let (rate_hz, g): (f64, f64) = (200.0, 9.80665);
     let dt = 1.0 / rate_hz;
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
-    // A consumer IMU: 0.005 °/s/√Hz and 100 µg/√Hz, constant biases of 0.02 °/s and 2 mg.
-    let gyro_noise = Normal::new(0.0, 0.005f64.to_radians() * rate_hz.sqrt()).unwrap();
-    let accel_noise = Normal::new(0.0, 100e-6 * g * rate_hz.sqrt()).unwrap();
-    let gyro_bias = Vector3::new(0.02, -0.015, 0.01).map(f64::to_radians);
-    let accel_bias = Vector3::new(0.02, -0.01, 0.015);
-    let (fix_sigma_m, fix_noise) = (0.5, Normal::new(0.0, 0.5).unwrap());
-    let origin = Geodetic {
-        lat_deg: 30.5,
-        lon_deg: 114.3,
-        alt_m: 20.0,
-    };
+    let gyro_noise = Normal::new(0.0, imu_figures.gyro_noise_rad_s_rt_hz * rate_hz.sqrt()).unwrap();
+    let accel_noise =
+        Normal::new(0.0, imu_figures.accel_noise_m_s2_rt_hz * rate_hz.sqrt()).unwrap();
+    let (gyro_bias, accel_bias) = (imu_figures.gyro_bias_rad_s, imu_figures.accel_bias_m_s2);
+    let fix_noise = Normal::new(0.0, fix_sigma_m).unwrap();
+    let origin = TOOLBOX_ORIGIN;
     // Parked 10 s, 5 s at 2 m/s² to 10 m/s, then straights of 30 s and right turns of 90° in 6 s.
     let motion = |t: f64| -> (f64, f64) {
         match t {
@@ -195,9 +211,21 @@ fn a_toolbox_data_set_of_increments_and_positions_only_navigates_from_an_unknown
             .unwrap();
         }
         let (accel, yaw_rate) = motion(t);
+        // The Earth turns under the car, as under every real data set: the gyros read its
+        // rotation and the accelerometers the Coriolis force (ENU Ω at the origin's latitude,
+        // resolved on the FRD axes forward (sin h, cos h, 0), right (cos h, −sin h, 0), down).
+        let frd = [
+            Vector3::new(heading.sin(), heading.cos(), 0.0),
+            Vector3::new(heading.cos(), -heading.sin(), 0.0),
+            Vector3::new(0.0, 0.0, -1.0),
+        ];
+        let on_frd = |v: Vector3<f64>| Vector3::from_fn(|i, _| frd[i].dot(&v));
+        let earth = lowcost_ins::geodesy::earth_rate_enu_rad_s(origin.lat_deg);
+        let v_enu = Vector3::new(speed * heading.sin(), speed * heading.cos(), 0.0);
+        let coriolis = on_frd(2.0 * earth.cross(&v_enu));
         // FRD body: forward acceleration and the centripetal one to the right; z reads −g.
-        let f = Vector3::new(accel, speed * yaw_rate, -g) + accel_bias;
-        let w = Vector3::new(0.0, 0.0, yaw_rate) + gyro_bias;
+        let f = Vector3::new(accel, speed * yaw_rate, -g) + accel_bias + coriolis;
+        let w = Vector3::new(0.0, 0.0, yaw_rate) + gyro_bias + on_frd(earth);
         let dtheta = (w + Vector3::from_fn(|_, _| gyro_noise.sample(&mut rng))) * dt;
         let dvel = (f + Vector3::from_fn(|_, _| accel_noise.sample(&mut rng))) * dt;
         writeln!(
@@ -218,10 +246,16 @@ fn a_toolbox_data_set_of_increments_and_positions_only_navigates_from_an_unknown
         speed += accel * dt;
         truth.push((t + dt, east, north, heading.to_degrees().rem_euclid(360.0)));
     }
-    std::fs::write(dir.path().join("imu.txt"), imu).unwrap();
-    std::fs::write(dir.path().join("gnss.txt"), gnss).unwrap();
+    std::fs::write(dir.join("imu.txt"), imu).unwrap();
+    std::fs::write(dir.join("gnss.txt"), gnss).unwrap();
+    truth
+}
+
+/// Imports the data set in `dir` as the README's mapping says (and the options `extra`),
+/// exporting the solution; returns the export's header and rows.
+fn import_toolbox_data_set(dir: &std::path::Path, extra: &[&str]) -> (Vec<String>, Vec<Vec<f64>>) {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_lowcost-ins"))
-        .current_dir(dir.path())
+        .current_dir(dir)
         .args([
             "import",
             "imu.txt",
@@ -234,13 +268,46 @@ fn a_toolbox_data_set_of_increments_and_positions_only_navigates_from_an_unknown
             "--export",
             "run.csv",
         ])
+        .args(extra)
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
-    let text = std::fs::read_to_string(dir.path().join("run.csv")).unwrap();
+    let text = std::fs::read_to_string(dir.join("run.csv")).unwrap();
     let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+/// A data set in the layout of the GNSS/INS toolboxes (KF-GINS's): angle and velocity
+/// increments in FRD without a header, at 200 Hz, and a position-only GNSS file with its σ —
+/// of a car parked facing 120° (no compass, nothing declared), then driving a rectangle at
+/// 10 m/s. Imported as a user would, with the README's mapping: the heading stays unknown
+/// until the course between fixes gives it, and the position stays below the fixes' noise.
+#[test]
+fn a_toolbox_data_set_of_increments_and_positions_only_navigates_from_an_unknown_heading() {
+    use lowcost_ins::geodesy::Geodetic;
+
+    let dir = tempfile::tempdir().unwrap();
+    let rate_hz = 200.0;
+    // A consumer IMU: 0.005 °/s/√Hz and 100 µg/√Hz, constant biases of 0.02 °/s and 2 mg.
+    let consumer = ImuFigures {
+        gyro_noise_rad_s_rt_hz: 0.005f64.to_radians(),
+        accel_noise_m_s2_rt_hz: 100e-6 * 9.80665,
+        gyro_bias_rad_s: nalgebra::Vector3::new(0.02, -0.015, 0.01).map(f64::to_radians),
+        accel_bias_m_s2: nalgebra::Vector3::new(0.02, -0.01, 0.015),
+    };
+    let truth = write_toolbox_data_set(dir.path(), &consumer, 0.5, 120.0);
+    let origin = TOOLBOX_ORIGIN;
+    let (header, rows) = import_toolbox_data_set(dir.path(), &[]);
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
     let (t, e, n, h, hs) = (
         col("t_s"),
@@ -249,9 +316,6 @@ fn a_toolbox_data_set_of_increments_and_positions_only_navigates_from_an_unknown
         col("filter_heading_deg"),
         col("filter_heading_sigma_deg"),
     );
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
     // The navigation's origin is the first fix, which lies off the true start by its noise.
     let first_fix_enu = {
         let first = std::fs::read_to_string(dir.path().join("gnss.txt")).unwrap();
@@ -319,5 +383,60 @@ fn a_toolbox_data_set_of_increments_and_positions_only_navigates_from_an_unknown
     assert!(
         off < 1.5,
         "the exported lat/lon lie {off:.2} m from the reference"
+    );
+}
+
+/// The same data set from a navigation-grade IMU (the Leador A15 of KF-GINS's data set:
+/// 0.003 °/√h and 0.03 m/s/√h, biases of hundredths of a degree per hour and 15 mGal) with
+/// RTK fixes of 2 cm: its gyros read the Earth's rotation (15 °/h, 500 times their bias),
+/// which the navigation takes off at the first fix's latitude — after each of the
+/// rectangle's turns the Null's offsets no longer hold what the gyros read of it.
+#[test]
+fn a_navigation_grade_data_set_keeps_its_attitude_through_the_turns_of_the_earth() {
+    let dir = tempfile::tempdir().unwrap();
+    let a15 = ImuFigures {
+        gyro_noise_rad_s_rt_hz: (0.003f64 / 60.0).to_radians(),
+        accel_noise_m_s2_rt_hz: 0.03 / 60.0,
+        gyro_bias_rad_s: nalgebra::Vector3::new(0.02, -0.015, 0.01)
+            .map(|d: f64| (d / 3600.0).to_radians()),
+        accel_bias_m_s2: nalgebra::Vector3::new(1.5e-4, -1.0e-4, 1.2e-4),
+    };
+    let truth = write_toolbox_data_set(dir.path(), &a15, 0.02, 250.0);
+    // The IMU's own figures, as its datasheet (and KF-GINS's configuration) gives them: a
+    // log does not say what made it, and the consumer figures the filter assumes otherwise
+    // (a 2 % scale factor above all) cover these gyros' turns with 0.9° of tilt σ.
+    let (header, rows) = import_toolbox_data_set(
+        dir.path(),
+        &[
+            "--imu-noise",
+            "0.00005,51",
+            "--imu-bias",
+            "0.027,15",
+            "--imu-scale",
+            "300,300",
+        ],
+    );
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (t, bank, pitch, heading) = (
+        col("t_s"),
+        col("filter_bank_deg"),
+        col("filter_pitch_deg"),
+        col("filter_heading_deg"),
+    );
+    let (mut tilt_sq, mut heading_sq, mut n) = (0.0, 0.0, 0);
+    for r in rows.iter().filter(|r| r[t] >= 60.0) {
+        let k = ((r[t] * 200.0).round() as usize).clamp(1, truth.len()) - 1;
+        let th = truth[k].3;
+        let dh = (r[heading] - th + 180.0).rem_euclid(360.0) - 180.0;
+        tilt_sq += r[bank].powi(2) + r[pitch].powi(2);
+        heading_sq += dh * dh;
+        n += 1;
+    }
+    let (tilt_rms, heading_rms) = ((tilt_sq / n as f64).sqrt(), (heading_sq / n as f64).sqrt());
+    // Measured: 0.0064° and 0.066°; with the Earth's rotation left out of the navigation
+    // (a scratch switch) 0.47° and 0.15°, and with the consumer figures 0.12° and 0.27°.
+    assert!(
+        tilt_rms < 0.02 && heading_rms < 0.15,
+        "tilt {tilt_rms}°, heading {heading_rms}° RMS"
     );
 }

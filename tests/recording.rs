@@ -1592,7 +1592,18 @@ fn a_version_1_recording_reads_as_the_same_run_recorded_now() {
     let d = dir.path();
     let old_path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/recording-v1/drive-v1.lcr");
-    let args = ["--scenario", "drive", "--rate", "20", "--duration", "40"];
+    // The version-1 file was made by a simulator without the Earth's rotation (which came
+    // later, in format version 2's time): the same run now is the one with it off.
+    let args = [
+        "--scenario",
+        "drive",
+        "--rate",
+        "20",
+        "--duration",
+        "40",
+        "--earth-rotation",
+        "off",
+    ];
     let mut record = vec!["record"];
     record.extend(args);
     record.extend(["--seed", "3", "now.lcr"]);

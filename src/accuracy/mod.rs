@@ -83,12 +83,6 @@ pub fn simulated_at(
     rate_hz: f64,
     duration_s: f64,
 ) -> (Navigator, SimBoard) {
-    let settings = NavSettings {
-        filter: Some(filter),
-        cockpit: ModeId::Filter,
-        ..NavSettings::default()
-    };
-    let nav = Navigator::new(board.spec.clone(), settings);
     let source = SimBoard::new(
         (**board).clone(),
         SimConfig {
@@ -101,6 +95,22 @@ pub fn simulated_at(
             feedback: true,
         },
     );
+    // The filter knows where the simulator is, as `run` tells it (the Earth's rotation).
+    let filter = FilterSettings {
+        earth: match filter.earth {
+            crate::nav::earth::EarthRotation::FromFirstFix => {
+                crate::nav::earth::EarthRotation::for_site(source.site())
+            }
+            given => given,
+        },
+        ..filter
+    };
+    let settings = NavSettings {
+        filter: Some(filter),
+        cockpit: ModeId::Filter,
+        ..NavSettings::default()
+    };
+    let nav = Navigator::new(board.spec.clone(), settings);
     (nav, source)
 }
 

@@ -30,6 +30,7 @@ fn budget_variants() -> Vec<(&'static str, ErrorSwitches)> {
         without("misalignment", |s| s.misalignment = false),
         without(RESOLUTION_SOURCE, |s| *s = s.without_bias_instability()),
         without("rate random walk", |s| s.random_walk = false),
+        without("the Earth's rotation", |s| s.earth_rotation = false),
         ("quantisation only", ErrorSwitches::none()),
     ]
 }

@@ -15,6 +15,7 @@
 //! only the levelling's attitude runs (the Cockpit is alive from switch-on); the filter
 //! starts at Initialize.
 
+pub mod earth;
 pub mod filter;
 pub mod frame;
 pub mod front_end;
@@ -258,7 +259,13 @@ impl Navigator {
                 }
                 vec![self.front.null_start()]
             }
-            Command::NullStop => vec![self.front.null_stop()],
+            Command::NullStop => {
+                let event = self.front.null_stop();
+                if let (Some(f), NavEvent::NullFinished { .. }) = (self.filter.as_mut(), &event) {
+                    f.null_taken();
+                }
+                vec![event]
+            }
             Command::NullToggle => self.command(if self.front.null_toggle_is_stop() {
                 Command::NullStop
             } else {
@@ -314,6 +321,10 @@ impl Navigator {
     ) -> Option<nalgebra::Vector3<f64>> {
         let position_world_m = self.frame.place(fix);
         if let Some(f) = self.filter.as_mut() {
+            // The origin's latitude places the Earth's rotation (`earth`) where nobody did.
+            if let Some(origin) = self.frame.origin() {
+                f.learn_latitude(origin.lat_deg, &mut self.filter_events);
+            }
             // The records show the motion of `latency_s` before their time: the fix's moment
             // is that much later on their clock (a copy only where there is a delay).
             let latency_s = self.front.latency_s();

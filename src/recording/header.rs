@@ -184,6 +184,10 @@ pub struct RecordingHeader {
     pub channels: Vec<ChannelInfo>,
     /// Whether samples may carry the simulation's truth.
     pub truth: bool,
+    /// Where on the Earth the source was, as it said before any fix (a simulation: the site
+    /// whose rotation its gyros read, or a non-rotating Earth), for the replay's Earth
+    /// rotation (`nav::earth`).
+    pub site: crate::source::Site,
 }
 
 /// A header value that cannot be: which key, and why.
@@ -291,6 +295,14 @@ impl RecordingHeader {
             line("board_hash", &escape(&board.toml_hash));
         }
         line("truth", if self.truth { "yes" } else { "no" });
+        match &self.site {
+            crate::source::Site::Unknown => {}
+            crate::source::Site::At(g) => line(
+                "site",
+                &format!("{:?},{:?},{:?}", g.lat_deg, g.lon_deg, g.alt_m),
+            ),
+            crate::source::Site::NonRotating => line("site", NON_ROTATING),
+        }
         line("channels", &self.channels.len().to_string());
         for (i, ch) in self.channels.iter().enumerate() {
             line(&format!("channel.{i}"), &escape(&ch.name));
@@ -379,6 +391,10 @@ impl RecordingHeader {
             "no" => false,
             _ => return Err(err(l, format!("truth = '{}': yes or no", escape(v)))),
         };
+        let site = match fields.take_opt("site") {
+            None => crate::source::Site::Unknown,
+            Some((l, v)) => parse_site(v).map_err(|m| err(l, m))?,
+        };
         let (channels_line, v) = fields.take("channels")?;
         let count: usize = v
             .parse()
@@ -428,12 +444,41 @@ impl RecordingHeader {
             reading,
             channels,
             truth,
+            site,
         };
         header.validate().map_err(|p| {
             let line = fields.line_of(&p.key).unwrap_or(channels_line);
             err(line, format!("{}: {}", p.key, p.message))
         })?;
         Ok((header, version))
+    }
+}
+
+/// The `site` of a source on an Earth that does not turn.
+const NON_ROTATING: &str = "non-rotating";
+
+/// `site = LAT,LON,HEIGHT` (degrees, degrees, metres: a plausible position) or
+/// `site = non-rotating`.
+fn parse_site(v: &str) -> Result<crate::source::Site, String> {
+    if v == NON_ROTATING {
+        return Ok(crate::source::Site::NonRotating);
+    }
+    let parts: Vec<&str> = v.split(',').collect();
+    let [lat, lon, alt] = parts[..] else {
+        return Err(format!(
+            "site = '{}': latitude, longitude and height, comma-separated, or {NON_ROTATING}",
+            escape(v)
+        ));
+    };
+    let g = crate::geodesy::Geodetic {
+        lat_deg: parse_f64(lat)?,
+        lon_deg: parse_f64(lon)?,
+        alt_m: parse_f64(alt)?,
+    };
+    if crate::geodesy::plausible(&g) {
+        Ok(crate::source::Site::At(g))
+    } else {
+        Err(format!("site = '{}': no position on the Earth", escape(v)))
     }
 }
 

@@ -80,6 +80,12 @@ impl Source for ReplaySource {
         self.reader.header().truth
     }
 
+    /// The site the recorded source named (a simulation's): the replay turns with the same
+    /// Earth as the run it repeats.
+    fn site(&self) -> crate::source::Site {
+        self.reader.header().site
+    }
+
     fn next_item(&mut self) -> Result<Option<SourceItem>> {
         // A note in the file was made when it was recorded (a skipped line of the original
         // log, a device message): say so, so it is not taken for news about this replay. The

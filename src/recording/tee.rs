@@ -55,6 +55,7 @@ pub fn header_for(
         reading,
         channels,
         truth: source.has_truth(),
+        site: source.site(),
     }
 }
 

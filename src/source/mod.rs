@@ -35,6 +35,9 @@ macro_rules! forward_source_info {
         fn has_truth(&self) -> bool {
             self.$($inner)+.has_truth()
         }
+        fn site(&self) -> $crate::source::Site {
+            self.$($inner)+.site()
+        }
         fn watch_stop(&mut self, stop: &$crate::pipeline::Shutdown) {
             self.$($inner)+.watch_stop(stop)
         }
@@ -54,6 +57,18 @@ pub enum Delivery {
     Live,
 }
 
+/// Where a source's board is on the Earth, as the source knows before any GPS fix.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub enum Site {
+    /// It does not say (a log, a device): the first fix tells, if there is one.
+    #[default]
+    Unknown,
+    /// Here (the simulator's site, whose rotation its gyros read).
+    At(crate::geodesy::Geodetic),
+    /// On an Earth that does not turn (the simulator with `--earth-rotation off`).
+    NonRotating,
+}
+
 /// A producer of sensor records and scheduled commands, in sensor-time order.
 pub trait Source: Send {
     /// A one-line description for the log and the recording.
@@ -70,6 +85,11 @@ pub trait Source: Send {
     /// Whether samples come with the truth (a simulation).
     fn has_truth(&self) -> bool {
         false
+    }
+    /// Where on the Earth the board is, as the source knows before any fix (the simulator:
+    /// its site), for the navigation's Earth rotation (`nav::earth`).
+    fn site(&self) -> Site {
+        Site::Unknown
     }
     /// The next item; `Ok(None)` at the end of the data.
     fn next_item(&mut self) -> anyhow::Result<Option<SourceItem>>;

@@ -175,6 +175,20 @@ fn describe_filter_event(e: &crate::nav::filter::FilterEvent) -> (EventLevel, St
             EventLevel::Info,
             format!("filter: GPS fix regained after {gap_s:.1} s"),
         ),
+        FilterEvent::EarthRotation { lat_deg, from_fix } => (
+            EventLevel::Info,
+            format!(
+                "filter: the Earth's rotation taken off the gyros and the Coriolis force off the \
+                 accelerometers at {:.2}° {} ({})",
+                lat_deg.abs(),
+                if *lat_deg < 0.0 { "S" } else { "N" },
+                if *from_fix {
+                    "the first GPS fix's latitude"
+                } else {
+                    "the latitude given: --latitude, or the simulator's site"
+                }
+            ),
+        ),
         FilterEvent::GpsRefused(r) => (
             EventLevel::Warn,
             format!(

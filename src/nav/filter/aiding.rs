@@ -126,10 +126,12 @@ impl Filter {
         self.gyro_error += d_gyro_error;
         self.accel_bias += v(BA);
         self.accel_error += Matrix3::from_row_slice(&dx.as_slice()[SA..SA + 9]);
-        // The plumb line's past samples were resolved with the old attitude: turn them too.
+        // The plumb line's past samples were resolved with the old attitude: turn them too,
+        // and the Null's attitude, seen from the corrected one (`nav::earth`).
+        let turn_m = turn.to_rotation_matrix().into_inner();
         self.plumb.force_world = turn * self.plumb.force_world;
-        self.plumb.world_from_body =
-            turn.to_rotation_matrix().into_inner() * self.plumb.world_from_body;
+        self.plumb.world_from_body = turn_m * self.plumb.world_from_body;
+        self.earth.turn(&turn_m);
         // G is the identity but for its attitude block: G P Gᵀ changes the attitude rows and
         // columns only.
         eskf::reset_attitude(&mut self.p, &(Matrix3::identity() + skew(&dtheta) * 0.5));

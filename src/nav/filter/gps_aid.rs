@@ -414,9 +414,10 @@ impl Filter {
         for f in self.gps.recent_positions.iter_mut().flatten() {
             f.heading_rad = crate::attitude::wrap_pi(f.heading_rad + correction);
         }
+        let turn_m = turn.to_rotation_matrix().into_inner();
         self.plumb.force_world = turn * self.plumb.force_world;
-        self.plumb.world_from_body =
-            turn.to_rotation_matrix().into_inner() * self.plumb.world_from_body;
+        self.plumb.world_from_body = turn_m * self.plumb.world_from_body;
+        self.earth.turn(&turn_m);
         let i = ATT + 2;
         for j in 0..N {
             self.p[(i, j)] = 0.0;
@@ -425,6 +426,8 @@ impl Filter {
         self.p[(i, i)] =
             course_sigma_rad.powi(2) + self.settings.gps.course_heading_sigma_rad.powi(2);
         self.heading_known = true;
+        // The Earth's rate can now be placed whole (its north part needs the heading).
+        self.refresh_earth_rate();
         events.push(FilterEvent::HeadingFromCourse {
             correction_deg: correction.to_degrees(),
         });

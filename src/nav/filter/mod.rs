@@ -34,6 +34,7 @@ pub mod settings;
 pub mod stance;
 
 use crate::consts::STANDARD_GRAVITY_M_S2;
+use crate::nav::earth::EarthTerms;
 use crate::nav::gps::{GpsReader, GpsRefusal};
 use crate::nav::solution::{Sigma, Solution};
 use crate::nav::strapdown::{self, Translation};
@@ -106,6 +107,9 @@ pub enum FilterEvent {
     GpsRegained { gap_s: f64 },
     /// A fix was refused before any test (first of each kind; all are counted).
     GpsRefused(GpsRefusal),
+    /// The Earth's rotation is taken off from now on, at this latitude, ° (`nav::earth`):
+    /// from the first fix (`from_fix`), else given (`--latitude`, the simulator's site).
+    EarthRotation { lat_deg: f64, from_fix: bool },
 }
 
 /// Where the heading at Initialize came from.
@@ -248,6 +252,14 @@ pub struct Filter {
     accel_error_origin_body: Vector3<f64>,
     /// The attitude held at rest (`hold`).
     hold: AttitudeHold,
+    /// The Earth's rotation (`nav::earth`): its rate once the latitude is known, and the
+    /// attitude at which the Null took the gyros' offsets.
+    earth: EarthTerms,
+    /// What the gyros read of the Earth's rotation beyond the Null's offsets, body frame,
+    /// rad/s, and 2 Ω in the world frame for the Coriolis term: both taken once per epoch
+    /// (the attitude turns them; 15 °/h turned by 20 ms of a car's 30 °/s is 1e-8 rad/s).
+    earth_rate_body_rad_s: Vector3<f64>,
+    twice_earth_rate_world_rad_s: Vector3<f64>,
     p: Cov,
     /// The 1 σ of `p` the solution reports, taken whenever `p` changes (its square roots,
     /// once per epoch and fix rather than on every record).
@@ -333,6 +345,15 @@ impl Filter {
             accel_error: Matrix3::zeros(),
             accel_error_origin_body: Vector3::zeros(),
             hold: AttitudeHold::default(),
+            earth: {
+                let mut e = EarthTerms::default();
+                if let crate::nav::earth::EarthRotation::AtLatitude(lat) = settings.earth {
+                    e.set_latitude(lat);
+                }
+                e
+            },
+            earth_rate_body_rad_s: Vector3::zeros(),
+            twice_earth_rate_world_rad_s: Vector3::zeros(),
             p: Cov::identity(),
             sigma: sigma_of(&Cov::identity()),
             previous: None,
@@ -480,6 +501,11 @@ impl Filter {
             }
         }
         self.world_from_body = world_from_body;
+        // A Null's offsets took up the Earth's rate at this attitude (the seed's procedure:
+        // the board rests from the Null to Initialize).
+        self.earth.set_null_attitude(
+            null_means.map(|_| world_from_body.to_rotation_matrix().into_inner()),
+        );
         self.translation = Translation::default();
         self.gyro_bias = Vector3::zeros();
         self.gyro_bias_fast = Vector3::zeros();
@@ -552,6 +578,13 @@ impl Filter {
         }
         // The position is the world origin until a fix says where the board is.
         self.gps.restart();
+        self.refresh_earth_rate();
+        if let Some(lat_deg) = self.earth.latitude_deg() {
+            events.push(FilterEvent::EarthRotation {
+                lat_deg,
+                from_fix: self.settings.earth == crate::nav::earth::EarthRotation::FromFirstFix,
+            });
+        }
         self.initialized = true;
         self.window_open = false;
         events.push(FilterEvent::Started {
@@ -645,7 +678,8 @@ impl Filter {
         }
 
         let rate = (Matrix3::identity() - self.gyro_error)
-            * (imu.gyro_body_rad_s - self.gyro_bias_total());
+            * (imu.gyro_body_rad_s - self.gyro_bias_total())
+            - self.earth_rate_body_rad_s;
         let unbiased = imu.accel_body_m_s2 - self.accel_bias;
         let force = unbiased - self.accel_error * (unbiased - self.accel_error_origin_body);
         let Some((rate0, accel0, t0)) = self.previous else {
@@ -709,7 +743,12 @@ impl Filter {
         // One rotation matrix per sample for the specific force, the field and the plumb line.
         let c = self.world_from_body.to_rotation_matrix().into_inner();
         let force_world = c * force;
-        let accel = force_world + strapdown::gravity_world_m_s2();
+        let accel = force_world
+            + strapdown::gravity_world_m_s2()
+            + self
+                .translation
+                .velocity_world_m_s
+                .cross(&self.twice_earth_rate_world_rad_s);
         self.translation.step(&accel0, &accel, dt);
         self.previous = Some((rate, accel, imu.t_s));
 
@@ -939,8 +978,9 @@ impl Filter {
             if e.rest && e.turning {
                 aids[AidKind::ZeroRate.index()].status = AidStatus::RejectedTurning;
             } else if e.rest {
-                aids[AidKind::ZeroRate.index()] =
-                    self.zero_rate(t_s, &(e.gyro_raw_body / n), e.dt_s);
+                // At rest the gyros read the bias and the Earth's rate beyond the Null's.
+                let rate_at_rest = e.gyro_raw_body / n - self.earth_rate_body_rad_s;
+                aids[AidKind::ZeroRate.index()] = self.zero_rate(t_s, &rate_at_rest, e.dt_s);
             }
             // After a fault the low-pass refills before it is a plumb line again.
             // A walking foot's plumb line would average its swings' accelerations into tilt;
@@ -970,6 +1010,42 @@ impl Filter {
         self.diagnostics.sensor_fault = e.fault;
         self.diagnostics.epoch = true;
         self.sigma = sigma_of(&self.p);
+        self.refresh_earth_rate();
+    }
+
+    /// The Earth's rotation terms at the current attitude (`earth_rate_body_rad_s`).
+    fn refresh_earth_rate(&mut self) {
+        let c = self.world_from_body.to_rotation_matrix().into_inner();
+        self.earth_rate_body_rad_s = self.earth.rate_change_body(&c, self.heading_known);
+        self.twice_earth_rate_world_rad_s = self.earth.twice_rate_world(self.heading_known);
+    }
+
+    /// Where on the Earth the board is, once a fix says: the latitude, °, for the Earth's
+    /// rotation, where the settings leave it to the first fix. The first one counts (the rate
+    /// changes by 1e-5 of itself per km).
+    pub fn learn_latitude(&mut self, lat_deg: f64, events: &mut Vec<FilterEvent>) {
+        let from_fix = self.settings.earth == crate::nav::earth::EarthRotation::FromFirstFix;
+        if from_fix && !self.earth.latitude_known() && lat_deg.is_finite() && lat_deg.abs() <= 90.0
+        {
+            self.earth.set_latitude(lat_deg);
+            if self.initialized {
+                self.refresh_earth_rate();
+                events.push(FilterEvent::EarthRotation {
+                    lat_deg,
+                    from_fix: true,
+                });
+            }
+        }
+    }
+
+    /// A Null ended after Initialize: its offsets took up the Earth's rate at the attitude
+    /// now.
+    pub fn null_taken(&mut self) {
+        if self.initialized {
+            self.earth
+                .set_null_attitude(Some(self.world_from_body.to_rotation_matrix().into_inner()));
+            self.refresh_earth_rate();
+        }
     }
 }
 

@@ -22,7 +22,33 @@ pub enum NoiseSource {
     },
 }
 
+/// The span a given bias instability is taken over, s: a datasheet's bias stability is the
+/// floor of its Allan deviation, which MEMS parts reach at 10–1000 s; 100 s, as for the
+/// consumer figures of [`FilterSettings::for_unknown_imu`].
+const GIVEN_BIAS_SPAN_S: f64 = 100.0;
+
 impl NoiseSource {
+    /// The same with the in-run bias instabilities a user gives (`--imu-bias`), rad/s and
+    /// m/s²: the gyros' slow bias term becomes σ over [`GIVEN_BIAS_SPAN_S`]; the
+    /// accelerometers' one term keeps its σ (the unit's zero offset, which a log's Null does
+    /// not take) and takes the correlation time that makes its driving noise the given
+    /// wander's over that span (2σ²/τ = 2w²/T).
+    pub fn with_bias_instability(self, gyro_rad_s: f64, accel_m_s2: f64) -> Self {
+        let given = |b: ProcessNoise| ProcessNoise {
+            gyro_bias_rad_s: Vector3::repeat(gyro_rad_s),
+            gyro_bias_tau_s: GIVEN_BIAS_SPAN_S,
+            accel_bias_tau_s: GIVEN_BIAS_SPAN_S * (b.accel_bias_m_s2 / accel_m_s2).powi(2),
+            ..b
+        };
+        match self {
+            NoiseSource::Given(n) => NoiseSource::Given(given(n)),
+            NoiseSource::MeasuredAtRest { bias, floor } => NoiseSource::MeasuredAtRest {
+                bias: given(bias),
+                floor: given(floor),
+            },
+        }
+    }
+
     /// The bias figures in force (the white-noise ones of a measured source are its floors
     /// until the rest window has been measured).
     pub fn bias_figures(&self) -> ProcessNoise {
@@ -146,7 +172,10 @@ pub struct FilterSettings {
     /// small-angle model of the attitude error has already been left behind.
     pub velocity_lost_sigma_m_s: f64,
     /// Unmodelled rate at rest, rad/s, added to the zero-rate update's noise: the Earth's
-    /// rotation (7.3e-5 rad/s = 15 °/h), which this flat-Earth filter does not model.
+    /// rotation (7.3e-5 rad/s = 15 °/h) where the latitude is not known (no fix, no
+    /// `--latitude`: `nav::earth`), and kept where it is: a level board's Null took up
+    /// the Earth's rate as an offset, so at rest the term is what a heading's error leaves of it
+    /// (and below the seed board's noise at rest it changes nothing measured).
     pub zero_rate_floor_rad_s: f64,
     /// Heading at Initialize from the magnetometer (magnetic north) where the source has one;
     /// else the declaration below, if any.
@@ -203,6 +232,11 @@ pub struct FilterSettings {
     /// The Null before Initialize levels the accelerometers (`NavSettings::level_null`): its
     /// offsets then hold what the accelerometers' errors read at the Null's attitude.
     pub level_null: bool,
+    /// Where the Earth's rotation is taken off (`nav::earth`): at `--latitude` or the
+    /// simulator's site, else at the first GPS fix's latitude — without one it is left to the
+    /// gyro bias, as on a non-rotating Earth — or, for a source that says its Earth does not
+    /// turn, not at all.
+    pub earth: crate::nav::earth::EarthRotation,
 }
 
 /// Each body axis's gyro nonlinearity: a compressive cubic whose deviation reaches
@@ -453,6 +487,7 @@ impl FilterSettings {
             gyro_full_scale_rad_s: None,
             accel_full_scale_m_s2: None,
             level_null: false,
+            earth: crate::nav::earth::EarthRotation::FromFirstFix,
         }
     }
 }
@@ -460,6 +495,24 @@ impl FilterSettings {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_given_bias_instability_drives_both_biases_at_its_own_rate() {
+        let given = FilterSettings::for_unknown_imu()
+            .noise
+            .with_bias_instability(1e-6, 1.5e-4);
+        let n = given.bias_figures();
+        assert_eq!(n.gyro_bias_rad_s, Vector3::repeat(1e-6));
+        assert_eq!(n.gyro_bias_tau_s, GIVEN_BIAS_SPAN_S);
+        // The accelerometers keep their σ (the unit's offset) and wander as given: the
+        // driving noise 2σ²/τ equals 2w²/T.
+        let consumer = FilterSettings::for_unknown_imu().noise.bias_figures();
+        assert_eq!(n.accel_bias_m_s2, consumer.accel_bias_m_s2);
+        let drive = n.accel_bias_m_s2.powi(2) / n.accel_bias_tau_s;
+        assert!((drive - 1.5e-4f64.powi(2) / GIVEN_BIAS_SPAN_S).abs() < 1e-15 * drive.max(1.0));
+        // The white noise is still measured at rest, above the floors.
+        assert!(matches!(given, NoiseSource::MeasuredAtRest { .. }));
+    }
 
     #[test]
     fn the_nonlinearity_term_is_the_full_figure_at_the_rail_and_a_trace_of_it_at_a_cars_rate() {

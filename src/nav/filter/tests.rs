@@ -877,3 +877,140 @@ fn a_still_log_with_white_noise_alone_keeps_its_tilt() {
         );
     }
 }
+
+/// An ideal navigation-grade IMU at 47.4° N, nulled facing north and then turned about up by
+/// `turn_deg` at 10 °/s and left at rest for 30 s: its gyros read the Earth's rotation, which
+/// after the turn is no longer what the Null took up. Returns the filter's gyro bias (the
+/// ideal gyros have none) and its tilt error, °, at the end. `nulled` false: no Null took
+/// offsets, the gyros read the whole rotation.
+fn turned_after_its_null(
+    latitude_deg: Option<f64>,
+    turn_deg: f64,
+    nulled: bool,
+) -> (Vector3<f64>, f64) {
+    let lat = 47.4;
+    let earth_world = crate::geodesy::earth_rate_enu_rad_s(lat);
+    let settings = FilterSettings {
+        earth: match latitude_deg {
+            Some(lat) => crate::nav::earth::EarthRotation::AtLatitude(lat),
+            None => crate::nav::earth::EarthRotation::Off,
+        },
+        heading_from_mag: false,
+        declared_heading_sigma_rad: Some(2f64.to_radians()),
+        ..FilterSettings::for_unknown_imu()
+    };
+    let mut f = Filter::new(settings);
+    let mut ev = Vec::new();
+    let dt = 0.01;
+    let mut truth = UnitQuaternion::identity();
+    let at_null = if nulled {
+        truth.inverse() * earth_world
+    } else {
+        Vector3::zeros()
+    };
+    // What the nulled gyros read: the body's turn and the Earth's, less the Null's mean.
+    let read = |t: f64, truth: &UnitQuaternion<f64>, rate: Vector3<f64>| {
+        let mut s = sample(t, truth, rate + truth.inverse() * earth_world - at_null);
+        s.mag_body_ut = None;
+        s
+    };
+    let mut t = 0.0;
+    for _ in 0..100 {
+        f.process(&read(t, &truth, Vector3::zeros()), &mut ev);
+        t += dt;
+    }
+    f.initialize(nulled.then_some((Vector3::z() * G, at_null)), &mut ev);
+    let rate = Vector3::z() * 10f64.to_radians();
+    for _ in 0..(turn_deg / 10.0 / dt).round() as usize {
+        truth *= UnitQuaternion::from_scaled_axis(rate * dt);
+        f.process(&read(t, &truth, rate), &mut ev);
+        t += dt;
+    }
+    for _ in 0..3000 {
+        f.process(&read(t, &truth, Vector3::zeros()), &mut ev);
+        t += dt;
+    }
+    let s = f.solution();
+    let up_error = (s.world_from_body * truth.inverse() * Vector3::z()).angle(&Vector3::z());
+    (s.gyro_bias_body_rad_s, up_error.to_degrees())
+}
+
+#[test]
+fn a_navigation_grade_gyro_turned_after_its_null_keeps_its_bias_where_the_latitude_is_known() {
+    // Facing south, the long axis reads −Ω_north where the Null took +Ω_north: 2 · 10.2 °/h.
+    let twice_north = 2.0 * crate::geodesy::earth_rate_enu_rad_s(47.4).y;
+    let (bias, tilt_deg) = turned_after_its_null(Some(47.4), 180.0, true);
+    assert!(
+        bias.norm() < 0.02 * twice_north,
+        "bias {bias:?} rad/s of {twice_north:e}, tilt {tilt_deg}°"
+    );
+    // Without the latitude the zero-rate updates take the Earth's rate for a bias: the
+    // figure above is a measurement of the rotation, not of a filter that never moves.
+    let (bias_without, tilt_without_deg) = turned_after_its_null(None, 180.0, true);
+    assert!(
+        (bias_without.y + twice_north).abs() < 0.2 * twice_north
+            && bias_without.x.abs() < 0.2 * twice_north,
+        "bias {bias_without:?} rad/s, expected (0, {:e}, 0)",
+        -twice_north
+    );
+    // The turn's 18 s integrated the rate that is not there into tilt (0.001°, measured); with
+    // the rotation taken off, a thousandth of that.
+    assert!(
+        tilt_deg < 1e-4 && tilt_without_deg > 5e-4,
+        "tilt {tilt_deg}° with the latitude, {tilt_without_deg}° without"
+    );
+}
+
+#[test]
+fn without_a_null_the_whole_rotation_is_taken_off() {
+    // A log that never nulls: the gyros read all 15 °/h, and at rest none of it is a bias.
+    let (bias, tilt_deg) = turned_after_its_null(Some(47.4), 90.0, false);
+    let earth = crate::geodesy::WGS84_EARTH_RATE_RAD_S;
+    assert!(
+        bias.norm() < 0.02 * earth && tilt_deg < 1e-4,
+        "bias {bias:?} rad/s, tilt {tilt_deg}°"
+    );
+    let (bias_without, _) = turned_after_its_null(None, 90.0, false);
+    assert!(
+        (bias_without.norm() - earth).abs() < 0.1 * earth,
+        "{bias_without:?}"
+    );
+}
+
+#[test]
+fn the_first_fix_gives_the_latitude_where_nobody_did_and_a_non_rotating_source_keeps_none() {
+    use crate::nav::earth::EarthRotation;
+    let started = |earth: EarthRotation| {
+        let settings = FilterSettings {
+            earth,
+            ..FilterSettings::for_unknown_imu()
+        };
+        let (f, _) = aligned(&UnitQuaternion::identity(), settings);
+        f
+    };
+    let mut ev = Vec::new();
+    let mut f = started(EarthRotation::FromFirstFix);
+    assert_eq!(f.earth.latitude_deg(), None);
+    f.learn_latitude(30.44, &mut ev);
+    f.learn_latitude(31.0, &mut ev);
+    assert_eq!(f.earth.latitude_deg(), Some(30.44), "the first one counts");
+    assert_eq!(
+        ev,
+        [FilterEvent::EarthRotation {
+            lat_deg: 30.44,
+            from_fix: true
+        }]
+    );
+    ev.clear();
+    let mut f = started(EarthRotation::Off);
+    f.learn_latitude(30.44, &mut ev);
+    assert_eq!((f.earth.latitude_deg(), ev.len()), (None, 0));
+    let mut f = started(EarthRotation::AtLatitude(47.4));
+    f.learn_latitude(30.44, &mut ev);
+    assert_eq!((f.earth.latitude_deg(), ev.len()), (Some(47.4), 0));
+    // A latitude that cannot be is no latitude.
+    let mut f = started(EarthRotation::FromFirstFix);
+    f.learn_latitude(f64::NAN, &mut ev);
+    f.learn_latitude(91.0, &mut ev);
+    assert_eq!((f.earth.latitude_deg(), ev.len()), (None, 0));
+}

@@ -46,6 +46,7 @@ pub(super) fn ticks_header(truth: bool) -> RecordingHeader {
         reading: ReadingKind::Ticks,
         channels,
         truth,
+        site: crate::source::Site::Unknown,
     }
 }
 
@@ -58,6 +59,7 @@ pub(super) fn si_header(mag: bool, temp: bool, truth: bool) -> RecordingHeader {
         reading: ReadingKind::Si { mag, temp },
         channels: si_channels(mag, temp),
         truth,
+        site: crate::source::Site::Unknown,
     }
 }
 

@@ -146,3 +146,46 @@ fn the_ascii_form_reads_as_documented() {
     assert!(lines.contains(&"# channel.6.adc_range = 0..4095"));
     assert!(lines.contains(&"# S t_s seq ax ay az wx wy wz T"));
 }
+
+#[test]
+fn a_simulations_site_round_trips_and_a_site_off_the_earth_is_refused() {
+    for site in [
+        crate::source::Site::At(crate::source::sim::gps::SIM_ORIGIN),
+        crate::source::Site::NonRotating,
+    ] {
+        let header = RecordingHeader {
+            site,
+            ..ticks_header(true)
+        };
+        for format in [RecordingFormat::Binary, RecordingFormat::Ascii] {
+            let bytes = write_bytes(&header, format, &awkward_ticks_items());
+            let (h, _, _) = read_bytes("rec", bytes).unwrap();
+            assert_eq!(h, header, "{format:?}");
+        }
+    }
+    let header = RecordingHeader {
+        site: crate::source::Site::At(crate::source::sim::gps::SIM_ORIGIN),
+        ..ticks_header(true)
+    };
+    let text = String::from_utf8(write_bytes(&header, RecordingFormat::Ascii, &[])).unwrap();
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("# site = "))
+        .unwrap();
+    for (bad, why) in [
+        ("# site = 95,8.5,400", "no position on the Earth"),
+        ("# site = 47.4,8.5", "latitude, longitude and height"),
+        ("# site = 47.4,east,400", "'east' is not a number"),
+    ] {
+        let changed: String = text
+            .lines()
+            .map(|l| if l.starts_with("# site = ") { bad } else { l })
+            .flat_map(|l| [l, "\n"])
+            .collect();
+        let e = err_text(read_bytes("rec.lca", changed.into_bytes()));
+        assert!(
+            e.contains(&format!("rec.lca:{}:", line + 1)) && e.contains(why),
+            "{bad}: {e}"
+        );
+    }
+}

@@ -86,6 +86,13 @@ pub struct ErrorSwitches {
     pub gyro_bias_instability: bool,
     /// The rate random walk of the bias.
     pub random_walk: bool,
+    /// The Earth's rotation at the simulator's site (`sim::gps::SIM_ORIGIN`, 47.4° N): the
+    /// gyros read the 15 °/h the Earth turns the board by, and the accelerometers the
+    /// Coriolis force of its velocity over the ground. Not an error of the sensors but of a
+    /// navigation that ignores it (the seed's levelling does, SEED.md §6.1); here with the
+    /// sources of what a reading holds beyond the scenario's motion, so that "every source
+    /// off" is still the ideal board on a non-rotating Earth.
+    pub earth_rotation: bool,
 }
 
 impl ErrorSwitches {
@@ -130,6 +137,7 @@ impl ErrorSwitches {
             accel_bias_instability: false,
             gyro_bias_instability: false,
             random_walk: false,
+            earth_rotation: false,
         }
     }
 }
@@ -147,6 +155,7 @@ impl Default for ErrorSwitches {
             accel_bias_instability: true,
             gyro_bias_instability: true,
             random_walk: true,
+            earth_rotation: true,
         }
     }
 }

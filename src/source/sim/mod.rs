@@ -114,6 +114,9 @@ pub struct SimBoard {
     thermal_follow: [f64; CHANNEL_COUNT],
     /// The board's GPS receiver, if the scenario has one.
     gps: Option<gps::GpsReceiver>,
+    /// The Earth's rotation in the world frame (ENU at the site), rad/s: zero with
+    /// `ErrorSwitches::earth_rotation` off.
+    earth_rate_world_rad_s: Vector3<f64>,
     config: SimConfig,
     rng: Pcg64Mcg,
     /// Each channel's bias instability and rate random walk, and their own random stream.
@@ -168,6 +171,11 @@ impl SimBoard {
             thermal: ThermalModel::new(config.scenario.environment, config.powered_before_s),
             sensor_temps_c: None,
             gps: config.scenario.gps.clone().map(gps::GpsReceiver::new),
+            earth_rate_world_rad_s: if config.errors.earth_rotation {
+                crate::geodesy::earth_rate_enu_rad_s(gps::SIM_ORIGIN.lat_deg)
+            } else {
+                Vector3::zeros()
+            },
             board,
             board_name,
             gps_antenna_body_m,
@@ -191,7 +199,15 @@ impl SimBoard {
         // Each sensor sees the component along its own (possibly misaligned) axis.
         let along =
             |ch: Channel, v: &Vector3<f64>| self.errors.channels[ch.index()].axis_body.dot(v);
-        let (f, w) = (&k.specific_force_body_m_s2, &k.body_rate_rad_s);
+        // The Earth turns the board with it, and its velocity over the ground feels the
+        // Coriolis force: the gyros read Cᵀ Ω more, the accelerometers Cᵀ (2 Ω × v) (Groves
+        // §5.4; the centrifugal part is in gravity). Exactly zero with the switch off.
+        let body_from_world = k.truth.world_from_body.inverse();
+        let w_ie = &self.earth_rate_world_rad_s;
+        let f = k.specific_force_body_m_s2
+            + body_from_world * (2.0 * w_ie.cross(&k.truth.velocity_world_m_s));
+        let w = k.body_rate_rad_s + body_from_world * w_ie;
+        let (f, w) = (&f, &w);
         let inputs_si: [f64; CHANNEL_COUNT] = [
             along(Channel::Ax, f),
             along(Channel::Ay, f),
@@ -257,7 +273,11 @@ impl Source for SimBoard {
             self.config.rate_hz,
             self.config.duration_s,
             self.config.seed
-        )
+        ) + if self.config.errors.earth_rotation {
+            ""
+        } else {
+            ", non-rotating Earth"
+        }
     }
 
     fn delivery(&self) -> Delivery {
@@ -274,6 +294,15 @@ impl Source for SimBoard {
 
     fn has_truth(&self) -> bool {
         true
+    }
+
+    /// The site whose rotation the gyros read (none on a non-rotating Earth).
+    fn site(&self) -> super::Site {
+        if self.config.errors.earth_rotation {
+            super::Site::At(gps::SIM_ORIGIN)
+        } else {
+            super::Site::NonRotating
+        }
     }
 
     fn next_item(&mut self) -> anyhow::Result<Option<SourceItem>> {
