@@ -5,6 +5,8 @@
 //! (README, "GPS/INS": below the floor of any estimator told the velocity); they are held
 //! at today's level so that a change that makes them worse shows.
 
+mod common;
+
 use lowcost_ins::accuracy::drive;
 use lowcost_ins::board::BoardDescription;
 use std::sync::Arc;
@@ -273,18 +275,7 @@ fn import_toolbox_data_set(dir: &std::path::Path, extra: &[&str]) -> (Vec<String
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
-    let text = std::fs::read_to_string(dir.join("run.csv")).unwrap();
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
-    (header, rows)
+    common::export_rows(&dir.join("run.csv"))
 }
 
 /// A data set in the layout of the GNSS/INS toolboxes (KF-GINS's): angle and velocity

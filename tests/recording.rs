@@ -1,6 +1,9 @@
 //! End-to-end tests of the main job as a user runs it: the binary writes a .rrd, and the file is
 //! read back through Rerun's own decoder and checked entity by entity.
 
+mod common;
+
+use common::export_rows;
 use lowcost_ins::nav::ModeId;
 use lowcost_ins::viz::paths;
 use re_log_encoding::DecoderApp;
@@ -746,22 +749,6 @@ fn ok(out: Output, what: &str) -> String {
     let err = stderr(&out);
     assert!(out.status.success(), "{what} failed: {err}");
     err
-}
-
-/// The CSV export's rows, as numbers by column name.
-fn export_rows(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = String::from_utf8(read(path)).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
-    (header, rows)
 }
 
 #[test]
