@@ -579,12 +579,6 @@ impl Filter {
         // The position is the world origin until a fix says where the board is.
         self.gps.restart();
         self.refresh_earth_rate();
-        if let Some(lat_deg) = self.earth.latitude_deg() {
-            events.push(FilterEvent::EarthRotation {
-                lat_deg,
-                from_fix: self.settings.earth == crate::nav::earth::EarthRotation::FromFirstFix,
-            });
-        }
         self.initialized = true;
         self.window_open = false;
         events.push(FilterEvent::Started {
@@ -594,6 +588,13 @@ impl Filter {
             accel_noise_ug_rt_hz: self.noise.accel_m_s2_rt_hz / STANDARD_GRAVITY_M_S2 * 1e6,
             stance: self.stance.is_some(),
         });
+        // After the start, what it turns with (a latitude from a later fix says so then).
+        if let Some(lat_deg) = self.earth.latitude_deg() {
+            events.push(FilterEvent::EarthRotation {
+                lat_deg,
+                from_fix: self.settings.earth == crate::nav::earth::EarthRotation::FromFirstFix,
+            });
+        }
     }
 
     /// The current solution (identity and zeros before Initialize).
