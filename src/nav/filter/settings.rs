@@ -173,9 +173,9 @@ pub struct FilterSettings {
     pub velocity_lost_sigma_m_s: f64,
     /// Unmodelled rate at rest, rad/s, added to the zero-rate update's noise: the Earth's
     /// rotation (7.3e-5 rad/s = 15 °/h) where the latitude is not known (no fix, no
-    /// `--latitude`: `nav::earth`), and kept where it is: a level board's Null took up
-    /// the Earth's rate as an offset, so at rest the term is what a heading's error leaves of it
-    /// (and below the seed board's noise at rest it changes nothing measured).
+    /// `--latitude`: `nav::earth`), and kept where it is for what its correction can miss:
+    /// until the heading is known only the rotation's up part is taken off, and its north
+    /// part (up to the whole 15 °/h at the equator) is left to the bias.
     pub zero_rate_floor_rad_s: f64,
     /// Heading at Initialize from the magnetometer (magnetic north) where the source has one;
     /// else the declaration below, if any.
