@@ -189,7 +189,10 @@ pub fn nav_settings(
             );
         }
         if let Some(given) = nav.imu_scale {
+            // The user's figure holds at every rate: it replaces the board parts' nonlinearity
+            // at the rate turned too (`FilterSettings::gyro_nonlinearity`).
             f.gyro_scale_sigma = given.gyro_ppm * 1e-6;
+            f.gyro_nonlinearity = None;
             f.accel_scale_sigma = given.accel_ppm * 1e-6;
         }
         if let Some([x, y, z]) = nav.lever_arm {
@@ -455,4 +458,63 @@ fn written(
         ));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nav::earth::EarthRotation;
+    use crate::source::Site;
+    use clap::Parser;
+
+    /// The navigation arguments of `lowcost-ins import log.csv ARGS…`.
+    fn import_args(args: &[&str]) -> NavArgs {
+        let cli = crate::cli::Cli::try_parse_from(
+            ["lowcost-ins", "import", "log.csv"]
+                .into_iter()
+                .chain(args.iter().copied()),
+        )
+        .unwrap();
+        match cli.command {
+            Some(crate::cli::Cmd::Import(i)) => i.nav,
+            _ => unreachable!("an import"),
+        }
+    }
+
+    #[test]
+    fn the_figures_a_user_gives_replace_the_assumed_ones() {
+        let seed = BoardDescription::seed();
+        let filter = |args: &[&str], seed_board: bool, site: Site| {
+            nav_settings(&import_args(args), &seed, seed_board, site)
+                .filter
+                .unwrap()
+        };
+        // The seed's board in a run with GPS reads its parts' nonlinearity at the rate turned;
+        // a given scale factor holds at every rate instead.
+        assert!(filter(&[], true, Site::Unknown).gyro_nonlinearity.is_some());
+        let given = filter(&["--imu-scale", "300,200"], true, Site::Unknown);
+        assert_eq!(given.gyro_nonlinearity, None);
+        assert!((given.gyro_scale_sigma - 3e-4).abs() < 1e-15);
+        assert!((given.accel_scale_sigma - 2e-4).abs() < 1e-15);
+        let biased = filter(&["--imu-bias", "0.027,15"], false, Site::Unknown);
+        let gyro = biased.noise.bias_figures().gyro_bias_rad_s.x;
+        assert!(
+            (gyro - (0.027f64 / 3600.0).to_radians()).abs() < 1e-15,
+            "{gyro}"
+        );
+        // Where the Earth's rotation is taken off: --latitude, else the source's site, else
+        // the first fix; a source that says its Earth does not turn keeps it off.
+        let zurich = Site::At(crate::source::sim::gps::SIM_ORIGIN);
+        let earth = |args: &[&str], site: Site| filter(args, false, site).earth;
+        assert_eq!(
+            earth(&[], zurich),
+            EarthRotation::AtLatitude(crate::source::sim::gps::SIM_ORIGIN.lat_deg)
+        );
+        assert_eq!(earth(&[], Site::Unknown), EarthRotation::FromFirstFix);
+        assert_eq!(earth(&[], Site::NonRotating), EarthRotation::Off);
+        assert_eq!(
+            earth(&["--latitude", "30.44"], zurich),
+            EarthRotation::AtLatitude(30.44)
+        );
+    }
 }
