@@ -199,10 +199,10 @@ pub fn nav_settings(
             f.gps.lever_arm_body_m = nalgebra::Vector3::new(x, y, z);
         }
         f.gps.non_holonomic = nav.nhc == OnOff::On;
-        f.earth = match nav.latitude_deg {
-            Some(lat) => crate::nav::earth::EarthRotation::AtLatitude(lat),
-            None => crate::nav::earth::EarthRotation::for_site(site),
-        };
+        f.earth = nav
+            .latitude_deg
+            .map_or(f.earth, crate::nav::earth::EarthRotation::AtLatitude)
+            .or_site(site);
         if nav.stance == OnOff::On {
             f.stance = Some(crate::nav::filter::stance::StanceSettings::default());
         }

@@ -327,18 +327,19 @@ pub struct ImuScale {
     pub accel_ppm: f64,
 }
 
-/// Two positive numbers `A,B`, each at most its bound: `what` names them for the messages.
+/// Two positive numbers `GYRO,ACCEL`, each at most its bound: `what` names them in the
+/// messages, `units` and `example` show the form when the pair is not one.
 fn parse_pair(
     s: &str,
     what: [&str; 2],
     max: [f64; 2],
+    units: &str,
     example: &str,
 ) -> Result<(f64, f64), String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let [a, b] = parts[..] else {
         return Err(format!(
-            "{s:?}: expected GYRO,ACCEL ({}, {}), e.g. {example}",
-            what[0], what[1]
+            "{s:?}: expected GYRO,ACCEL ({units}), e.g. {example}"
         ));
     };
     let num = |v: &str, what: &str, max: f64| -> Result<f64, String> {
@@ -362,6 +363,7 @@ fn parse_imu_bias(s: &str) -> Result<ImuBias, String> {
             "the accelerometer bias instability (µg)",
         ],
         [3600.0, 1e5],
+        "°/h, µg",
         "0.027,15",
     )?;
     Ok(ImuBias {
@@ -378,6 +380,7 @@ fn parse_imu_scale(s: &str) -> Result<ImuScale, String> {
             "the accelerometer scale-factor error (ppm)",
         ],
         [1e5, 1e5],
+        "ppm, ppm",
         "300,300",
     )?;
     Ok(ImuScale {
@@ -387,25 +390,19 @@ fn parse_imu_scale(s: &str) -> Result<ImuScale, String> {
 }
 
 fn parse_imu_noise(s: &str) -> Result<ImuNoise, String> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    let [g, a] = parts[..] else {
-        return Err(format!(
-            "{s:?}: expected GYRO,ACCEL (°/s/√Hz, µg/√Hz), e.g. 0.007,180"
-        ));
-    };
-    let num = |v: &str, what: &str, max: f64| -> Result<f64, String> {
-        let x: f64 = v
-            .parse()
-            .map_err(|_| format!("{what} {v:?} is not a number"))?;
-        if x.is_finite() && x > 0.0 && x <= max {
-            Ok(x)
-        } else {
-            Err(format!("{what} {v} must be positive and at most {max}"))
-        }
-    };
+    let (gyro_deg_s_rt_hz, accel_ug_rt_hz) = parse_pair(
+        s,
+        [
+            "the gyro noise (°/s/√Hz)",
+            "the accelerometer noise (µg/√Hz)",
+        ],
+        [10.0, 1e5],
+        "°/s/√Hz, µg/√Hz",
+        "0.007,180",
+    )?;
     Ok(ImuNoise {
-        gyro_deg_s_rt_hz: num(g, "the gyro noise (°/s/√Hz)", 10.0)?,
-        accel_ug_rt_hz: num(a, "the accelerometer noise (µg/√Hz)", 1e5)?,
+        gyro_deg_s_rt_hz,
+        accel_ug_rt_hz,
     })
 }
 

@@ -97,12 +97,7 @@ pub fn simulated_at(
     );
     // The filter knows where the simulator is, as `run` tells it (the Earth's rotation).
     let filter = FilterSettings {
-        earth: match filter.earth {
-            crate::nav::earth::EarthRotation::FromFirstFix => {
-                crate::nav::earth::EarthRotation::for_site(source.site())
-            }
-            given => given,
-        },
+        earth: filter.earth.or_site(source.site()),
         ..filter
     };
     let settings = NavSettings {

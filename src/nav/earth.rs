@@ -39,6 +39,14 @@ pub enum EarthRotation {
 }
 
 impl EarthRotation {
+    /// Where nothing was given (`FromFirstFix`), what the source's site says; else as given.
+    pub fn or_site(self, site: crate::source::Site) -> Self {
+        match self {
+            Self::FromFirstFix => Self::for_site(site),
+            given => given,
+        }
+    }
+
     /// What a source's site says.
     pub fn for_site(site: crate::source::Site) -> Self {
         match site {
@@ -53,10 +61,8 @@ impl EarthRotation {
 /// the attitude at which the Null took the gyros' offsets.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct EarthTerms {
-    /// Ω in the world frame (ENU), rad/s; None while the latitude is not known (no fix yet,
-    /// no `--latitude`): the rotation is then left to the gyro bias, as before a fix.
-    rate_world_rad_s: Option<Vector3<f64>>,
-    /// The latitude it is taken at, °.
+    /// The latitude the rotation is taken at, °; None while it is not known (no fix yet, no
+    /// `--latitude`): the rotation is then left to the gyro bias, as before a fix.
     lat_deg: Option<f64>,
     /// world_from_body when the Null took the offsets (None: no Null, the offsets hold none
     /// of the Earth's rate).
@@ -66,12 +72,11 @@ pub struct EarthTerms {
 impl EarthTerms {
     /// The latitude is known, °.
     pub fn set_latitude(&mut self, lat_deg: f64) {
-        self.rate_world_rad_s = Some(crate::geodesy::earth_rate_enu_rad_s(lat_deg));
         self.lat_deg = Some(lat_deg);
     }
 
     pub fn latitude_known(&self) -> bool {
-        self.rate_world_rad_s.is_some()
+        self.lat_deg.is_some()
     }
 
     /// The latitude the rotation is taken at, ° (None: not taken off).
@@ -92,10 +97,10 @@ impl EarthTerms {
         }
     }
 
-    /// The part of Ω the navigation can place: all of it once the heading is known, its up
-    /// part (the same for every heading) before.
+    /// The part of Ω (world frame, rad/s) the navigation can place: all of it once the
+    /// heading is known, its up part (the same for every heading) before. Once per epoch.
     fn rate_used(&self, heading_known: bool) -> Vector3<f64> {
-        match self.rate_world_rad_s {
+        match self.lat_deg.map(crate::geodesy::earth_rate_enu_rad_s) {
             Some(w) if heading_known => w,
             Some(w) => Vector3::new(0.0, 0.0, w.z),
             None => Vector3::zeros(),
