@@ -166,6 +166,11 @@ pub struct ScoreArgs {
     /// BROAD trial files, or directories holding them.
     #[arg(required = true, value_name = "FILE|DIR")]
     pub paths: Vec<PathBuf>,
+    /// Start each trial this many seconds into its movement phase instead of at its
+    /// beginning, so that the log starts in motion, without a rest (scored from there; the
+    /// peers' published figures are for the whole trials and are not shown).
+    #[arg(long, value_name = "S", value_parser = parse_duration_s, allow_negative_numbers = true)]
+    pub start_in_motion: Option<f64>,
 }
 
 #[derive(Debug, Clone, Args)]

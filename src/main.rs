@@ -91,7 +91,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Cmd::Accuracy(args)) => {
             lowcost_ins::accuracy::report(args.seeds, args.board.as_deref(), args.part)
         }
-        Some(Cmd::Score(args)) => lowcost_ins::score::run(&args.paths),
+        Some(Cmd::Score(args)) => lowcost_ins::score::run(&args.paths, args.start_in_motion),
         Some(Cmd::Calibrate(args)) => lowcost_ins::calibrate::run(&args),
         Some(Cmd::Allan(args)) => lowcost_ins::allan::command::run(&args),
         Some(Cmd::Convert(args)) => commands::convert(&args),

@@ -612,3 +612,68 @@ fn a_navigation_grade_data_set_on_an_idling_engine_keeps_its_attitude_once_drivi
         "judged: tilt {tilt_rms}°, heading {heading_rms}° RMS, parked {parked}°, at its end {parked_end}°"
     );
 }
+
+/// The consumer data set's log begun while the car drives — on the first straight at 10 m/s
+/// (20 s and 35 s in), and in the first bend (47 s: 15 °/s, 2.6 m/s² across the car): no rest
+/// at the start, position-only fixes, heading unknown. Before (session 26): cruising
+/// straight, the Null is still (no turn) but the rest detector took the steady cruise for
+/// rest and held the car at its first fix until the fixes' chords said it moved, the gate
+/// then refusing the fixes until the 10 s re-establishment — position RMS over the first
+/// 5–30 s 10.7 m and 17.3 m; in the bend, the Null took its 15 °/s for the gyro's zero and
+/// the run ended 105° off in heading, 157 m RMS. Measured now: 0.56 m, 0.56 m; in the bend
+/// 0.83 m over 5–30 s, and from 30 s 0.54 m, tilt 0.28°, heading 1.0°.
+#[test]
+fn a_car_whose_log_begins_while_it_drives_is_found_within_seconds() {
+    for (cut_s, first_rms_m) in [(20.0, 1.0), (35.0, 1.0), (47.0, 1.5)] {
+        let dir = tempfile::tempdir().unwrap();
+        let truth = write_toolbox_data_set(dir.path(), &consumer_figures(), 0.5, 200.0, RECTANGLE);
+        for name in ["imu.txt", "gnss.txt"] {
+            let text = std::fs::read_to_string(dir.path().join(name)).unwrap();
+            let kept: Vec<&str> = text
+                .lines()
+                .filter(|l| {
+                    let t: f64 = l.split(' ').next().unwrap().parse().unwrap();
+                    t >= 456_300.0 + cut_s
+                })
+                .collect();
+            std::fs::write(dir.path().join(name), kept.join("\n") + "\n").unwrap();
+        }
+        let (header, rows) = import_toolbox_data_set(dir.path(), &[]);
+        let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+        let (t, e, n, bank, pitch, heading) = (
+            col("t_s"),
+            col("filter_pos_e_m"),
+            col("filter_pos_n_m"),
+            col("filter_bank_deg"),
+            col("filter_pitch_deg"),
+            col("filter_heading_deg"),
+        );
+        let origin = first_fix_enu(dir.path());
+        let t_first = rows[0][t];
+        // Position, tilt and heading RMS over [from, to) s of the cut log.
+        let rms = |from: f64, to: f64| {
+            let (mut pos, mut tilt, mut head, mut count) = (0.0, 0.0, 0.0, 0);
+            for r in rows
+                .iter()
+                .filter(|r| (from..to).contains(&(r[t] - t_first)))
+            {
+                let k =
+                    (((r[t] - t_first + cut_s) * 200.0).round() as usize).clamp(1, truth.len()) - 1;
+                let (_, te, tn, th) = truth[k];
+                pos += (r[e] - (te - origin.x)).powi(2) + (r[n] - (tn - origin.y)).powi(2);
+                tilt += r[bank].powi(2) + r[pitch].powi(2);
+                head += ((r[heading] - th + 180.0).rem_euclid(360.0) - 180.0).powi(2);
+                count += 1;
+            }
+            let c = count as f64;
+            ((pos / c).sqrt(), (tilt / c).sqrt(), (head / c).sqrt())
+        };
+        let (first, _, _) = rms(5.0, 30.0);
+        let (pos, tilt, head) = rms(30.0, 150.0);
+        // The fixes' own horizontal noise is 0.71 m RMS.
+        assert!(
+            first < first_rms_m && pos < 0.71 && tilt < 0.4 && head < 2.0,
+            "cut at {cut_s} s: first 30 s {first:.2} m; then {pos:.2} m, tilt {tilt:.3}°, heading {head:.2}°"
+        );
+    }
+}

@@ -1422,7 +1422,7 @@ fn on_the_broad_trials_the_filter_beats_madgwick_on_every_trial_and_the_levellin
     use lowcost_ins::score;
     let files = score::trials_in(&broad_dir()).unwrap();
     assert_eq!(files.len(), 5);
-    let results = score::score_files(&files, FilterSettings::for_unknown_imu()).unwrap();
+    let results = score::score_files(&files, FilterSettings::for_unknown_imu(), None).unwrap();
     let mut mean = [0.0f64; 4];
     for r in &results {
         let (_, peers) = score::PEERS.iter().find(|(n, _)| *n == r.name).unwrap();
@@ -1454,6 +1454,29 @@ fn on_the_broad_trials_the_filter_beats_madgwick_on_every_trial_and_the_levellin
     assert!(mean[1] < 1.15, "mean heading {:.2}°", mean[1]);
 }
 
+/// The same five trials begun 20 s into their movement (`score --start-in-motion 20`): a
+/// log without a rest at its start. Before (session 26) the Null took the hand's motion for
+/// the gyros' offsets and the filter never recovered: 38.9° / 72.2° mean (inclination /
+/// heading). VQF 9-axis (`vqf` 2.1.2, which needs no rest) on the same cuts: 2.67° / 4.64°.
+/// Measured now: 1.83° / 3.03°.
+#[test]
+fn on_the_broad_trials_begun_in_motion_the_filter_finds_the_attitude_and_beats_vqf() {
+    use lowcost_ins::nav::filter::FilterSettings;
+    use lowcost_ins::score;
+    let files = score::trials_in(&broad_dir()).unwrap();
+    let results =
+        score::score_files(&files, FilterSettings::for_unknown_imu(), Some(20.0)).unwrap();
+    let n = results.len() as f64;
+    let mean = |f: fn(&score::broad::Score) -> f64| {
+        results.iter().map(|r| f(&r.filter.unwrap())).sum::<f64>() / n
+    };
+    let (inclination, heading) = (mean(|s| s.inclination_deg), mean(|s| s.heading_deg));
+    assert!(
+        inclination < 2.3 && heading < 4.0,
+        "mean {inclination:.2}° / {heading:.2}°"
+    );
+}
+
 #[test]
 fn the_score_command_prints_every_trial_beside_the_peers() {
     let dir = tempfile::tempdir().unwrap();
@@ -1471,6 +1494,35 @@ fn the_score_command_prints_every_trial_beside_the_peers() {
         assert!(text.contains(name), "{text}");
     }
     assert!(text.contains("VQF 9-axis"), "{text}");
+    // Begun in motion: said in the heading, the peers' whole-trial figures left out; a cut
+    // beyond a trial's movement is refused with the file's name.
+    let broad = broad_dir();
+    let trial = broad.join("11_undisturbed_slow_translation_B.csv.gz");
+    let out = run(
+        &["score", trial.to_str().unwrap(), "--start-in-motion", "20"],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("each started 20 s into it"), "{text}");
+    let row = text.lines().find(|l| l.starts_with("11_")).unwrap();
+    assert_eq!(row.matches('—').count(), 2, "{row}");
+    let out = run(
+        &[
+            "score",
+            trial.to_str().unwrap(),
+            "--start-in-motion",
+            "1000",
+        ],
+        dir.path(),
+    );
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out)
+            .contains("11_undisturbed_slow_translation_B.csv.gz: its movement phase is shorter"),
+        "{}",
+        stderr(&out)
+    );
     // A file that is not a trial is named as such.
     std::fs::write(dir.path().join("x.csv"), "a,b\n1,2\n").unwrap();
     let out = run(&["score", "x.csv"], dir.path());

@@ -5,6 +5,7 @@
 use super::NavEvent;
 use super::nulling::Nuller;
 use super::sensor_model::SensorModel;
+use super::stillness::{Stillness, Window};
 use crate::board::{BoardSpec, CHANNEL_COUNT, CHANNELS};
 use crate::consts::STANDARD_GRAVITY_M_S2;
 use crate::sample::{RawSample, Reading, SiSample};
@@ -13,6 +14,9 @@ use nalgebra::Vector3;
 pub struct FrontEnd {
     sensors: SensorModel,
     nuller: Nuller,
+    /// The running Null's rates and forces in SI, to tell whether the board was still during
+    /// it.
+    null_window: Window,
     /// Whether a Null assumes the board level (the seed's procedure) or only still.
     level_null: bool,
     /// The last Null's means in the corrected units (specific force, rate).
@@ -28,6 +32,7 @@ impl FrontEnd {
         Self {
             sensors: SensorModel::new(board),
             nuller: Nuller::default(),
+            null_window: Window::default(),
             level_null,
             null_means: None,
             max_ticks,
@@ -55,6 +60,7 @@ impl FrontEnd {
 
     pub fn null_start(&mut self) -> NavEvent {
         self.nuller.start();
+        self.null_window = Window::default();
         NavEvent::NullStarted
     }
 
@@ -62,8 +68,25 @@ impl FrontEnd {
         self.nuller.is_active()
     }
 
+    /// End the Null: its means become the offsets — unless the board moved while it ran
+    /// (`stillness`), when a mean rate is the motion's and the offsets stay as they were (none,
+    /// before a first Null), and no Null means are kept for the filter's start.
     pub fn null_stop(&mut self) -> NavEvent {
+        // Without a level Null the accelerometers read without offsets to find.
+        let stillness = self.null_window.verdict(!self.level_null);
         match self.nuller.finish() {
+            Some(r)
+                if matches!(
+                    stillness,
+                    Stillness::Moved { .. } | Stillness::Accelerated { .. }
+                ) =>
+            {
+                self.null_means = None;
+                NavEvent::NullMoved {
+                    samples: r.samples,
+                    stillness,
+                }
+            }
             Some(r) => {
                 let level = self.level_null.then_some(STANDARD_GRAVITY_M_S2);
                 self.sensors.adopt_null(&r.means, level);
@@ -85,6 +108,10 @@ impl FrontEnd {
         if self.nuller.is_active() {
             let channels = self.sensors.null_channels(reading);
             self.nuller.add(&channels);
+            let si = self.sensors.to_si(reading);
+            self.null_window
+                .add(&si.gyro_body_rad_s, &si.accel_body_m_s2);
+            return si;
         }
         self.sensors.to_si(reading)
     }

@@ -26,6 +26,7 @@ pub mod nulling;
 pub mod seed_mode;
 pub mod sensor_model;
 pub mod solution;
+pub mod stillness;
 pub mod strapdown;
 
 use crate::board::channel::Channel;
@@ -115,6 +116,12 @@ pub enum NavEvent {
     },
     /// Nulling was stopped before a single record was averaged.
     NullEmpty,
+    /// The board moved while nulling (its rates spread beyond their noise): no offsets were
+    /// taken.
+    NullMoved {
+        samples: u64,
+        stillness: stillness::Stillness,
+    },
     Initialized {
         temp_ref_c: Option<f64>,
     },
@@ -442,5 +449,86 @@ mod tests {
         assert!(s.levelling.solution.world_from_body.angle() < 1e-12);
         assert!(s.levelling.solution.position_world_m.norm() < 1e-9);
         assert!(events.is_empty());
+    }
+
+    /// A log whose Null falls on a hand swinging the board (40 °/s at 1.5 Hz about x, on a
+    /// gyro whose offset is 2 °/s): the Null says the board moved and takes no offsets — a
+    /// mean over a swing is the swing's, not the gyro's zero — and the filter starts in
+    /// motion, its gyro offsets left to learn from the turn-on bias's σ. The same log held
+    /// still gives the offsets.
+    #[test]
+    fn a_null_over_a_moving_board_takes_no_offsets_and_the_filter_starts_in_motion() {
+        use nalgebra::Vector3;
+        let offset = Vector3::new(2f64.to_radians(), 0.0, 0.0);
+        let settings = NavSettings {
+            level_null: false,
+            filter: Some(filter::FilterSettings::for_unknown_imu()),
+            ..NavSettings::default()
+        };
+        for swinging in [true, false] {
+            let mut nav = Navigator::new(BoardSpec::seed_board(), settings);
+            let mut events = Vec::new();
+            let sample = |k: u64| {
+                let t = k as f64 / 300.0;
+                let angle = if swinging {
+                    40f64.to_radians() / (3.0 * std::f64::consts::PI)
+                        * (1.0 - (3.0 * std::f64::consts::PI * t).cos())
+                } else {
+                    0.0
+                };
+                let rate = if swinging {
+                    40f64.to_radians() * (3.0 * std::f64::consts::PI * t).sin()
+                } else {
+                    0.0
+                };
+                // Up, seen from a board banked by `angle` about x.
+                let up = Vector3::new(0.0, angle.sin(), angle.cos());
+                // A whisper of noise, so that the still board's differences are not zero.
+                let wobble = 1e-4 * (((k * 7919) % 13) as f64 - 6.0);
+                Reading::Si(SiSample {
+                    seq: k,
+                    t_s: t,
+                    accel_body_m_s2: up * STANDARD_GRAVITY_M_S2,
+                    gyro_body_rad_s: Vector3::new(rate + wobble, wobble, -wobble) + offset,
+                    mag_body_ut: None,
+                    temp_c: None,
+                })
+            };
+            nav.command(Command::NullStart);
+            for k in 0..300 {
+                nav.process(&sample(k), &mut events);
+            }
+            let null = nav.command(Command::NullStop);
+            let started = nav.command(Command::Initialize);
+            let in_motion = started.iter().find_map(|e| match e {
+                NavEvent::Filter(FilterEvent::Started { in_motion, .. }) => Some(*in_motion),
+                _ => None,
+            });
+            if swinging {
+                assert!(
+                    matches!(
+                        null[0],
+                        NavEvent::NullMoved {
+                            samples: 300,
+                            stillness: stillness::Stillness::Moved { .. }
+                        }
+                    ),
+                    "{null:?}"
+                );
+                assert!(nav.front.null_means().is_none());
+                let m = in_motion.flatten().expect("a start in motion");
+                assert!((m.gyro_bias_sigma_deg_s - 1.0).abs() < 1e-9, "{m:?}");
+            } else {
+                let NavEvent::NullFinished {
+                    offsets: NullOffsets::Si { gyro_rad_s, .. },
+                    ..
+                } = null[0]
+                else {
+                    panic!("{null:?}");
+                };
+                assert!((gyro_rad_s - offset).norm() < 1e-3, "{gyro_rad_s}");
+                assert_eq!(in_motion, Some(None));
+            }
+        }
     }
 }

@@ -35,6 +35,22 @@ pub struct Trial {
     pub rows: Vec<TrialRow>,
 }
 
+impl Trial {
+    /// The trial from `s` seconds after its movement phase began: a log that starts in
+    /// motion. `None` where the movement phase (or the trial) is shorter.
+    pub fn started_in_motion(&self, s: f64) -> Option<Trial> {
+        let first = self.rows.iter().find(|r| r.scored)?.reading.t_s();
+        let start = self
+            .rows
+            .iter()
+            .position(|r| r.scored && r.reading.t_s() >= first + s)?;
+        Some(Trial {
+            name: self.name.clone(),
+            rows: self.rows[start..].to_vec(),
+        })
+    }
+}
+
 /// Read a trial (`.csv` or `.csv.gz`). A malformed line is an error naming file and line:
 /// this is reference data, a damaged file would make a wrong score.
 pub fn read_trial(path: &Path) -> Result<Trial> {

@@ -88,12 +88,29 @@ pub fn run_trial(trial: &broad::Trial, filter: FilterSettings) -> TrialResult {
     }
 }
 
-/// Score every file (in parallel, one thread per trial).
-pub fn score_files(files: &[PathBuf], filter: FilterSettings) -> Result<Vec<TrialResult>> {
+/// Score every file (in parallel, one thread per trial), each from its beginning or
+/// `start_in_motion_s` into its movement phase ([`broad::Trial::started_in_motion`]).
+pub fn score_files(
+    files: &[PathBuf],
+    filter: FilterSettings,
+    start_in_motion_s: Option<f64>,
+) -> Result<Vec<TrialResult>> {
+    let read = |f: &PathBuf| -> Result<broad::Trial> {
+        let trial = broad::read_trial(f)?;
+        match start_in_motion_s {
+            None => Ok(trial),
+            Some(s) => trial.started_in_motion(s).ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{}: its movement phase is shorter than --start-in-motion {s} s",
+                    f.display()
+                )
+            }),
+        }
+    };
     std::thread::scope(|scope| {
         let handles: Vec<_> = files
             .iter()
-            .map(|f| scope.spawn(move || broad::read_trial(f).map(|t| run_trial(&t, filter))))
+            .map(|f| scope.spawn(move || read(f).map(|t| run_trial(&t, filter))))
             .collect();
         handles
             .into_iter()
@@ -129,7 +146,7 @@ fn cell(s: Option<Score>) -> String {
 }
 
 /// The `score` command: paths are trial files or directories of them.
-pub fn run(paths: &[PathBuf]) -> Result<()> {
+pub fn run(paths: &[PathBuf], start_in_motion_s: Option<f64>) -> Result<()> {
     let mut files = Vec::new();
     for p in paths {
         if p.is_dir() {
@@ -138,10 +155,15 @@ pub fn run(paths: &[PathBuf]) -> Result<()> {
             files.push(p.clone());
         }
     }
-    let results = score_files(&files, FilterSettings::for_unknown_imu())?;
-    outln!(
-        "inclination / heading RMSE (°) over each trial's movement phase, heading after one constant offset"
-    )?;
+    let results = score_files(&files, FilterSettings::for_unknown_imu(), start_in_motion_s)?;
+    match start_in_motion_s {
+        None => outln!(
+            "inclination / heading RMSE (°) over each trial's movement phase, heading after one constant offset"
+        )?,
+        Some(s) => outln!(
+            "inclination / heading RMSE (°) over each trial's movement phase, each started {s} s into it (no rest at the start; the peers' published figures are for the whole trials), heading after one constant offset"
+        )?,
+    }
     outln!(
         "{:<36} {:>15} {:>15} {:>15} {:>15}",
         "trial",
@@ -153,7 +175,10 @@ pub fn run(paths: &[PathBuf]) -> Result<()> {
     let mut sums = [[0.0; 2]; 4];
     let mut counted = [0usize; 4];
     for r in &results {
-        let peers = PEERS.iter().find(|(n, _)| *n == r.name).map(|(_, p)| *p);
+        let peers = PEERS
+            .iter()
+            .find(|(n, _)| *n == r.name && start_in_motion_s.is_none())
+            .map(|(_, p)| *p);
         let peer = |k: usize| {
             peers.map(|p| Score {
                 inclination_deg: p[k].0,

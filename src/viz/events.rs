@@ -45,6 +45,30 @@ pub fn describe(e: &NavEvent) -> (EventLevel, String) {
                 format!("Null: averaged {samples} records; {offsets}"),
             )
         }
+        NavEvent::NullMoved { samples, stillness } => {
+            let why = match stillness {
+                crate::nav::stillness::Stillness::Moved {
+                    spread_rad_s,
+                    white_rad_s,
+                } => format!(
+                    " (its rates spread by {:.2} °/s where their noise explains {:.2} °/s)",
+                    spread_rad_s.to_degrees(),
+                    white_rad_s.to_degrees()
+                ),
+                crate::nav::stillness::Stillness::Accelerated { deviation_m_s2 } => format!(
+                    " (its mean force lies {:.3} g from 1 g: an acceleration held through it)",
+                    deviation_m_s2 / crate::consts::STANDARD_GRAVITY_M_S2
+                ),
+                _ => String::new(),
+            };
+            (
+                EventLevel::Warn,
+                format!(
+                    "Null: the board moved during its {samples} records{why}: its means are the \
+                     motion's, no offsets taken"
+                ),
+            )
+        }
         NavEvent::NullEmpty => (
             EventLevel::Warn,
             "Null: stopped before any record was averaged; offsets unchanged".into(),
@@ -99,14 +123,35 @@ fn describe_filter_event(e: &crate::nav::filter::FilterEvent) -> (EventLevel, St
         FilterEvent::Started {
             heading,
             tilt_deg,
+            in_motion,
             gyro_noise_deg_s_rt_hz,
             accel_noise_ug_rt_hz,
             stance,
         } => (
-            EventLevel::Info,
+            if in_motion.is_some() {
+                EventLevel::Warn
+            } else {
+                EventLevel::Info
+            },
             format!(
-                "filter: started, tilted {tilt_deg:.2}° from level (from the accelerometers), heading {}; \
+                "filter: started{}, tilted {tilt_deg:.2}° from level (from the accelerometers), heading {}; \
                  noise gyro {} °/s/√Hz, accelerometer {} µg/√Hz{}",
+                match in_motion {
+                    None => String::new(),
+                    Some(m) => format!(
+                        " in motion ({}: tilt ±{:.1}°, gyro offsets ±{:.2} °/s until a rest or \
+                         the plumb line finds them; noise at the floors)",
+                        match m.stillness {
+                            crate::nav::stillness::Stillness::Unknown { samples: 0 | 1 } =>
+                                "no rest window: aligned on the first sample".into(),
+                            crate::nav::stillness::Stillness::Unknown { samples } =>
+                                format!("a rest window of only {samples} samples"),
+                            _ => "the rest window moved".into(),
+                        },
+                        m.tilt_sigma_deg,
+                        m.gyro_bias_sigma_deg_s
+                    ),
+                },
                 match heading {
                     HeadingStart::Compass => "from the magnetometer (magnetic north)",
                     HeadingStart::Declared => "declared: the long axis is north",

@@ -207,7 +207,14 @@ impl Filter {
             // Moving the state to the fix's time: δp(t + Δt) = δp + Δt·δv.
             h.fixed_view_mut::<3, 3>(0, VEL)
                 .copy_from(&(Matrix3::identity() * ahead_s));
-            self.try_update(&mut pos, &h, &Matrix3::from_diagonal(&var), &y);
+            let considered = self.gps_considered();
+            self.try_update_considering(
+                &mut pos,
+                &h,
+                &Matrix3::from_diagonal(&var),
+                &y,
+                considered,
+            );
             let lasting = self.persistently_rejected(0, &pos);
             if lasting {
                 events.push(FilterEvent::GpsReestablished {
@@ -274,7 +281,8 @@ impl Filter {
                     .copy_from(&bias.fixed_view::<2, 3>(0, 0));
             }
             let r = nalgebra::Matrix2::identity() * var_v;
-            self.try_update(&mut vel, &h, &r, &y);
+            let considered = self.gps_considered();
+            self.try_update_considering(&mut vel, &h, &r, &y, considered);
             if self.persistently_rejected(1, &vel) {
                 // Re-establish the horizontal velocity; the heading with it where the board
                 // moves fast enough for the course to say where it points (a heading far off
@@ -385,6 +393,20 @@ impl Filter {
     /// accelerating board) allow at 4σ, its covariance has stopped telling the truth: the
     /// velocity's variance is widened by the disagreement, so that the next fixes, no longer
     /// refused, correct it (an event says so).
+    /// The states a GPS update leaves alone: none, but while the heading is unknown the
+    /// whole attitude. Its heading is then left alone by every update (`try_update_spread`),
+    /// and what a wrong heading does to a moving board's velocity — tens of degrees of it
+    /// turn the velocity's direction, far from the small-angle model — the updates would
+    /// push into the tilt instead, the one attitude they may move: a car data set whose log
+    /// began in a bend (tilt from its centripetal force 15° off, heading unknown) swung its
+    /// pitch through 40° until the course gave the heading 14 s later (tilt RMS over its
+    /// first 30 s 15.7°). The tilt waits for the heading; the plumb line and the
+    /// zero-velocity updates still correct it.
+    fn gps_considered(&self) -> &'static [usize] {
+        const ATTITUDE: [usize; 3] = [ATT, ATT + 1, ATT + 2];
+        if self.heading_known { &[] } else { &ATTITUDE }
+    }
+
     pub(super) fn motion_from_fixes(
         &mut self,
         t_s: f64,
@@ -419,15 +441,14 @@ impl Filter {
         };
         let accel_m_s2 = self.previous.map_or(0.0, |(_, a, _)| a.xy().norm());
         // The chord that ended where this one begins.
-        let confirmed = base.and_then(|f| f.motion).is_some_and(|p| {
+        let Some(previous) = base.and_then(|f| f.motion).filter(|p| {
             let change = (chord.velocity_en_m_s - p.velocity_en_m_s).norm_squared();
             change
                 <= MOTION_CHORD_SIGMAS.powi(2) * 2.0 * (chord.var_m2_s2 + p.var_m2_s2)
                     + (accel_m_s2 * (chord.t_s - p.t_s)).powi(2)
-        });
-        if !confirmed {
+        }) else {
             return;
-        }
+        };
         self.gps.moving_by_fixes_t_s = Some(t_s);
         let v = self.translation.velocity_world_m_s.xy();
         let diff = v - chord.velocity_en_m_s;
@@ -437,8 +458,14 @@ impl Filter {
             MOTION_CHORD_SIGMAS.powi(2) * (own_var + 2.0 * (chord.var_m2_s2 + lag_m_s.powi(2)));
         if diff.norm_squared() > allowed {
             // Added to the diagonal: the covariance stays symmetric and positive definite.
+            // The position ran off with that velocity for at least the two chords' span (a
+            // car cruising when its log began, held at its start by the rest detector's
+            // zero-velocity updates until the chords spoke: 20 m at 10 m/s over their 2 s),
+            // so its variance is widened by as much, and this fix is not refused for it.
+            let span_s = chord.dt_s + previous.dt_s;
             for k in 0..2 {
                 self.p[(VEL + k, VEL + k)] += diff[k].powi(2) + chord.var_m2_s2 + lag_m_s.powi(2);
+                self.p[(POS + k, POS + k)] += (diff[k] * span_s).powi(2);
             }
             self.sigma = sigma_of(&self.p);
             events.push(FilterEvent::VelocityWidened {

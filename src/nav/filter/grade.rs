@@ -120,6 +120,11 @@ impl Differences {
         self.previous = Some(*x);
     }
 
+    /// The successive differences' mean square per axis (zero before two samples).
+    pub fn mean_sq(&self) -> Vector3<f64> {
+        self.sum_sq / self.n.max(1) as f64
+    }
+
     /// Per axis: the lag-one autocorrelation 1 − ⟨Δx²⟩ / 2σ² and whether the spread σ spans
     /// [`MIN_STEPS_PER_SIGMA`] of the smallest change; `variance` is the window's per axis.
     /// A constant axis (σ 0) is neither white nor resolved.

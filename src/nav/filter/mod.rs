@@ -39,6 +39,7 @@ use crate::consts::STANDARD_GRAVITY_M_S2;
 use crate::nav::earth::EarthTerms;
 use crate::nav::gps::{GpsReader, GpsRefusal};
 use crate::nav::solution::{Sigma, Solution};
+use crate::nav::stillness;
 use crate::nav::strapdown::{self, Translation};
 use crate::sample::GpsFix;
 use crate::sample::SiSample;
@@ -80,6 +81,9 @@ pub enum FilterEvent {
     Started {
         heading: HeadingStart,
         tilt_deg: f64,
+        /// Where the rest window moved or was too short to tell (`nav::stillness`): the
+        /// attitude's and the gyros' offsets' σ it started with instead, degrees and °/s.
+        in_motion: Option<MotionStart>,
         gyro_noise_deg_s_rt_hz: f64,
         accel_noise_ug_rt_hz: f64,
         /// Zero velocity at every footfall (`--stance on`).
@@ -132,6 +136,14 @@ pub enum FilterEvent {
     ImuGrade(grade::Judgement),
 }
 
+/// A start without a still rest window (see [`FilterEvent::Started`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionStart {
+    pub stillness: crate::nav::stillness::Stillness,
+    pub tilt_sigma_deg: f64,
+    pub gyro_bias_sigma_deg_s: f64,
+}
+
 /// Where the heading at Initialize came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum HeadingStart {
@@ -149,6 +161,11 @@ pub enum HeadingStart {
 /// 1 σ of a heading nothing says anything about, rad: a direction uniform over the circle
 /// has σ = π/√3 (104°).
 pub const UNKNOWN_HEADING_SIGMA_RAD: f64 = std::f64::consts::PI / 1.732_050_807_568_877_2;
+
+/// The largest tilt σ a start in motion claims, rad: 20°. A window of one sample of a hand
+/// that swings a board reads gravity plus anything up to a g; the plumb line's first seconds
+/// find the tilt from there (a wider σ only makes the first linearised updates worse).
+const MAX_MOVING_TILT_SIGMA_RAD: f64 = 20.0 * std::f64::consts::PI / 180.0;
 
 /// The smallest ranges of MEMS IMUs (±2 g, ±125 °/s: BMI160, ICM-42688, LSM6DSO): a reading
 /// beyond them can be a clipped one of any IMU, one within them cannot be the rail of one.
@@ -333,6 +350,16 @@ pub struct Filter {
     window_mag: Spread,
     /// A Null is running (its samples fill the window even after a first Initialize).
     window_open: bool,
+    /// The rest window's samples turned into the body frame of its first sample by the
+    /// gyros (start-body from current-body), and the specific force and field summed in that
+    /// frame: a window that moved is averaged as if it had not (see `initialize`).
+    window_turn: UnitQuaternion<f64>,
+    window_force_start: Vector3<f64>,
+    window_mag_start: Vector3<f64>,
+    window_previous_rate: Option<(Vector3<f64>, f64)>,
+    /// Initialize came with no window at all (no Null ran before it): the attitude is taken
+    /// from the first sample that arrives.
+    align_on_next_sample: bool,
     /// First and last sensor time of the window, s (its mean sample interval).
     window_span_s: Option<(f64, f64)>,
     /// Stuck-channel watch: last value and since when it has not changed.
@@ -421,6 +448,11 @@ impl Filter {
             window_gyro_steps: grade::Differences::default(),
             window_mag: Spread::default(),
             window_open: false,
+            window_turn: UnitQuaternion::identity(),
+            window_force_start: Vector3::zeros(),
+            window_mag_start: Vector3::zeros(),
+            window_previous_rate: None,
+            align_on_next_sample: false,
             window_span_s: None,
             last_values: [f64::NAN; 6],
             unchanged_since_s: [0.0; 6],
@@ -470,6 +502,10 @@ impl Filter {
         self.window_gyro_steps = grade::Differences::default();
         self.window_mag = Spread::default();
         self.window_span_s = None;
+        self.window_turn = UnitQuaternion::identity();
+        self.window_force_start = Vector3::zeros();
+        self.window_mag_start = Vector3::zeros();
+        self.window_previous_rate = None;
     }
 
     /// Initialize: align on the rest window (its means after the front end's corrections).
@@ -480,13 +516,46 @@ impl Filter {
         null_means: Option<(Vector3<f64>, Vector3<f64>)>,
         events: &mut Vec<FilterEvent>,
     ) {
+        if self.window_accel.n == 0 && null_means.is_none() {
+            // Nothing to align on yet (a log started without a Null): the first sample is
+            // the window.
+            self.rest_window_start();
+            self.align_on_next_sample = true;
+            return;
+        }
+        // Was the window a rest? If it moved, its mean rate was the motion's (the front end
+        // took no offsets from it) and its mean force the gravity of no single attitude: the
+        // samples turned into the last one's frame by the gyros are averaged instead, and the
+        // start says how little that knows.
+        let stillness = stillness::judge(
+            self.window_gyro.n,
+            &self.window_gyro.variance(),
+            &self.window_gyro_steps.mean_sq(),
+            (!self.configured.level_null).then_some(&self.window_accel.mean),
+        );
+        let still = stillness.is_still();
+        let window_to_now = self.window_turn.inverse();
+        let n_window = self.window_accel.n.max(1) as f64;
         // The Null's mean, else the filter's own window, else (no rest seen at all) level.
         let plausible = |f: &Vector3<f64>| f.norm() > 0.5 * STANDARD_GRAVITY_M_S2;
-        let f_mean = null_means
-            .map(|(f, _)| f)
-            .filter(plausible)
-            .or(Some(self.window_accel.mean).filter(plausible))
-            .unwrap_or(Vector3::z() * STANDARD_GRAVITY_M_S2);
+        // A window that moved keeps its mean's direction while it has one (a hand's second
+        // of vigorous motion can leave a third of g: BROAD's trial 16), its σ saying how far
+        // it is from g.
+        let moving_mean = window_to_now * (self.window_force_start / n_window);
+        let f_mean = if still {
+            null_means
+                .map(|(f, _)| f)
+                .filter(plausible)
+                .or(Some(self.window_accel.mean).filter(plausible))
+        } else {
+            Some(moving_mean).filter(|f| f.norm() > 0.1 * STANDARD_GRAVITY_M_S2)
+        }
+        .unwrap_or(Vector3::z() * STANDARD_GRAVITY_M_S2);
+        let mag_mean = if still {
+            self.window_mag.mean
+        } else {
+            window_to_now * (self.window_mag_start / self.window_mag.n.max(1) as f64)
+        };
         // The window's mean sample interval (0.01 s where it had fewer than two samples).
         let dt = match self.window_span_s {
             Some((t0, t1)) if t1 > t0 && self.window_accel.n > 1 => {
@@ -503,7 +572,7 @@ impl Filter {
             &self.window_accel.variance(),
             &self.window_accel_steps,
         )
-        .filter(|_| self.configured.grade == grade::GradeChoice::FromRestWindow);
+        .filter(|_| self.configured.grade == grade::GradeChoice::FromRestWindow && still);
         self.settings = match judgement {
             Some(j) if j.grade == grade::Grade::Navigation => {
                 self.configured.with_navigation_grade(j.accel_white)
@@ -519,9 +588,17 @@ impl Filter {
                 Some(s) => (s * dt.sqrt()).max(floor),
                 _ => floor,
             };
+            // A window that moved measured its motion, not the noise: the floors then.
+            let measured = |sigma: Option<f64>| sigma.filter(|_| still);
             self.noise = ProcessNoise {
-                gyro_rad_s_rt_hz: density(self.window_gyro.sigma(), floor.gyro_rad_s_rt_hz),
-                accel_m_s2_rt_hz: density(self.window_accel.sigma(), floor.accel_m_s2_rt_hz),
+                gyro_rad_s_rt_hz: density(
+                    measured(self.window_gyro.sigma()),
+                    floor.gyro_rad_s_rt_hz,
+                ),
+                accel_m_s2_rt_hz: density(
+                    measured(self.window_accel.sigma()),
+                    floor.accel_m_s2_rt_hz,
+                ),
                 ..bias
             };
         }
@@ -554,7 +631,7 @@ impl Filter {
         let gyrocompass = self
             .settings
             .gyrocompass_bias_rad_s
-            .filter(|_| !self.initialized)
+            .filter(|_| !self.initialized && still)
             .filter(|_| self.settings.earth != crate::nav::earth::EarthRotation::Off)
             .and_then(|bias| {
                 self.gyrocompass_over(
@@ -573,7 +650,7 @@ impl Filter {
         if self.window_mag.n > 0 {
             // The field is judged first (norm and dip do not depend on the heading); only an
             // Earth field may set the heading.
-            let field_world = world_from_body * self.window_mag.mean;
+            let field_world = world_from_body * mag_mean;
             if MagReference::learn(&field_world, &self.settings.mag).is_none() {
                 events.push(FilterEvent::MagUnusable {
                     norm_ut: field_world.norm(),
@@ -586,10 +663,8 @@ impl Filter {
                         UnitQuaternion::from_axis_angle(&Vector3::z_axis(), az) * world_from_body;
                     from_mag = true;
                 }
-                self.mag_ref = MagReference::learn(
-                    &(world_from_body * self.window_mag.mean),
-                    &self.settings.mag,
-                );
+                self.mag_ref =
+                    MagReference::learn(&(world_from_body * mag_mean), &self.settings.mag);
             }
         }
         self.world_from_body = world_from_body;
@@ -610,11 +685,33 @@ impl Filter {
         // Initial covariance: the tilt is as good as the rest window's mean and the
         // accelerometer bias allow, the heading as the compass or the declaration.
         let s = &self.settings;
-        let n_window = self.window_accel.n.max(1) as f64;
-        let tilt_sigma = (s.initial_accel_bias_m_s2.powi(2)
+        let mut tilt_sigma = (s.initial_accel_bias_m_s2.powi(2)
             + self.noise.accel_m_s2_rt_hz.powi(2) / (n_window * dt))
             .sqrt()
             / STANDARD_GRAVITY_M_S2;
+        let mut gyro_bias_sigma = s.initial_gyro_bias_rad_s;
+        let in_motion = (!still).then(|| {
+            // The window's mean force is gravity plus the mean acceleration over it: a
+            // velocity change over the window's length, as the plumb line reasons (a hand's
+            // 0.5 m/s), at most MAX_MOVING_TILT_SIGMA (a single sample of a hand is anything).
+            // The mean's own distance d from 1 g says an acceleration is in it: as much as
+            // √(2gd + d²) where it lies across gravity (a bend's: 0.035 g of length for 2.6
+            // m/s² and 15° of tilt), the most that d allows.
+            let g = STANDARD_GRAVITY_M_S2;
+            let d = (f_mean.norm() - g).abs();
+            let motion_m_s2 = (s.gravity.motion_velocity_sigma_m_s / (n_window * dt))
+                .max((2.0 * g * d + d * d).sqrt());
+            tilt_sigma = tilt_sigma
+                .hypot((motion_m_s2 / STANDARD_GRAVITY_M_S2).atan())
+                .min(MAX_MOVING_TILT_SIGMA_RAD);
+            // No rest gave the offsets: the gyros' turn-on bias is all there is.
+            gyro_bias_sigma = s.unnulled_gyro_bias_rad_s;
+            MotionStart {
+                stillness,
+                tilt_sigma_deg: tilt_sigma.to_degrees(),
+                gyro_bias_sigma_deg_s: gyro_bias_sigma.max().to_degrees(),
+            }
+        });
         let (heading_start, heading_sigma) = match (from_mag, s.declared_heading_sigma_rad) {
             _ if gyrocompass.is_some() => (
                 HeadingStart::EarthRotation,
@@ -632,9 +729,16 @@ impl Filter {
             }
         };
         set(ATT, [tilt_sigma, tilt_sigma, heading_sigma]);
-        set(VEL, [1e-3; 3]);
+        // A board that moved through its window still moves: at a hand's speed, as the
+        // plumb line reasons (a vehicle's is the GPS's to give: its first fixes reset it).
+        let vel_sigma = if still {
+            1e-3
+        } else {
+            s.gravity.motion_velocity_sigma_m_s
+        };
+        set(VEL, [vel_sigma; 3]);
         set(POS, [1e-3; 3]);
-        set(BG, s.initial_gyro_bias_rad_s.into());
+        set(BG, gyro_bias_sigma.into());
         set(BGF, self.noise.gyro_bias_fast_rad_s.into());
         set(BA, [s.initial_accel_bias_m_s2; 3]);
         for i in 0..3 {
@@ -661,11 +765,16 @@ impl Filter {
         self.p = p;
         self.sigma = sigma_of(&self.p);
         self.epoch = Epoch::start();
-        // The rest window's mean is as good a plumb line as a full low-pass.
-        self.plumb = PlumbLine {
-            force_world: world_from_body * f_mean,
-            world_from_body: world_from_body.to_rotation_matrix().into_inner(),
-            filled_s: self.settings.gravity.time_constant_s,
+        // The rest window's mean is as good a plumb line as a full low-pass; a window that
+        // moved is not, and the low-pass fills anew.
+        self.plumb = if still {
+            PlumbLine {
+                force_world: world_from_body * f_mean,
+                world_from_body: world_from_body.to_rotation_matrix().into_inner(),
+                filled_s: self.settings.gravity.time_constant_s,
+            }
+        } else {
+            PlumbLine::default()
         };
         self.rest.reset();
         self.turn_window.reset();
@@ -694,6 +803,7 @@ impl Filter {
         events.push(FilterEvent::Started {
             heading: heading_start,
             tilt_deg: up_body.angle(&Vector3::z()).to_degrees(),
+            in_motion,
             gyro_noise_deg_s_rt_hz: self.noise.gyro_rad_s_rt_hz.to_degrees(),
             accel_noise_ug_rt_hz: self.noise.accel_m_s2_rt_hz / STANDARD_GRAVITY_M_S2 * 1e6,
             stance: self.stance.is_some(),
@@ -788,6 +898,24 @@ impl Filter {
             self.window_gyro_steps.add(&imu.gyro_body_rad_s);
             if let Some(m) = mag {
                 self.window_mag.add(&m);
+            }
+            // The trapezoid of the raw rates: a gyro offset of 1 °/s turns this frame by 1°
+            // over a second, which only matters where the window moved by far more.
+            if let Some((w0, t0)) = self.window_previous_rate {
+                let dt = imu.t_s - t0;
+                if dt > 0.0 && dt < 1.0 {
+                    self.window_turn *=
+                        UnitQuaternion::from_scaled_axis((w0 + imu.gyro_body_rad_s) * (0.5 * dt));
+                }
+            }
+            self.window_previous_rate = Some((imu.gyro_body_rad_s, imu.t_s));
+            self.window_force_start += self.window_turn * imu.accel_body_m_s2;
+            if let Some(m) = mag {
+                self.window_mag_start += self.window_turn * m;
+            }
+            if self.align_on_next_sample {
+                self.align_on_next_sample = false;
+                self.initialize(None, events);
             }
         }
         if !self.initialized {

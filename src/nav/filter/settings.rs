@@ -196,6 +196,9 @@ pub struct FilterSettings {
     /// 1 σ of the gyro (per body axis) and accelerometer bias left at Initialize (after the
     /// Null, if any).
     pub initial_gyro_bias_rad_s: nalgebra::Vector3<f64>,
+    /// 1 σ of the gyro bias where no still window gave the offsets (`nav::stillness`: a log
+    /// that starts in motion), per body axis: the part's turn-on bias.
+    pub unnulled_gyro_bias_rad_s: nalgebra::Vector3<f64>,
     pub initial_accel_bias_m_s2: f64,
     /// 1 σ of each gyro's sensitivity error (the diagonal of the scale and cross-axis states
     /// E, see `eskf`), per body axis, fraction, at Initialize.
@@ -474,6 +477,10 @@ impl FilterSettings {
             // What a 1 s rest window leaves of the gyro offset (noise and the wander), and the
             // accelerometer zero offset above.
             initial_gyro_bias_rad_s: nalgebra::Vector3::repeat(0.05f64.to_radians()),
+            // Without one: the zero-rate offset tolerance of those datasheets after factory
+            // trim and soldering, ±0.5–3 °/s (ICM-20948 ±5, BMI160 ±3, BMI088 ±1, LSM6DSO ±1,
+            // ICM-42688 ±0.5), as 1 σ: 1 °/s.
+            unnulled_gyro_bias_rad_s: nalgebra::Vector3::repeat(1f64.to_radians()),
             initial_accel_bias_m_s2: accel_offset_m_s2,
             // The scale and cross-axis states are off (σ 0: they stay zero and move nothing):
             // nothing says what the IMU of a log is, and its errors are left to the random

@@ -1,0 +1,260 @@
+//! Was the board still while a window of samples was taken — the Null's and the filter's
+//! rest window? Both assume it: the Null takes the window's mean rate for the gyros' offsets,
+//! the filter its mean force for the plumb line and its spread for the sensors' noise. A log
+//! need not start at rest (a recording cut out of a longer one, a device switched on in a
+//! moving hand): then the mean rate is the motion's, not the offset's, and on BROAD's five
+//! trials begun 20 s into their movement (`score --start-in-motion 20`) the filter's tilt was
+//! off by 39° on average and its heading by 72° (VQF, which needs no rest: 2.67° / 4.64°).
+//! What a window that moved leaves the filter to do is `Filter::initialize`'s start in
+//! motion.
+//!
+//! The test: the rates' spread about their mean against what white noise explains. White
+//! noise of σ gives successive differences of variance 2σ², so σ_white = √(⟨Δω²⟩ / 2)
+//! whatever the sensor's noise level; a motion, smooth at the sample rate, spreads the rates
+//! far more than it moves successive samples apart. The window moved when its spread exceeds
+//! [`SPREAD_OVER_NOISE`] times σ_white and also the rest detector's rate floor
+//! [`MOTION_FLOOR_RAD_S`] — below that floor a low-passed log's noise (whose differences
+//! understate it) and a vibrating table are still, and the offsets they give are off by less
+//! than the turn-on bias a start without them would have to learn.
+//!
+//! A steady turn spreads no rate: a car in a bend at 15 °/s reads a constant rate that the
+//! spread cannot tell from an offset, and a Null there takes the bend for the gyros' zero (a
+//! generated car data set cut in a bend ended with its heading 105° off). Its centripetal
+//! force does show, in the mean force's length: at 10 m/s, 2.6 m/s² across the car lengthen
+//! it by 0.035 g. So for a source whose accelerometers are not nulled (a log, a serial IMU —
+//! their factory trim leaves a board at rest within a few mg of 1 g: BROAD's IMU and the two
+//! gnss-ins-sim parts read 0.5–4 mg off), a mean force more than [`MAX_FORCE_DEVIATION_G`]
+//! from 1 g is motion too. The seed's board reads its accelerometers through zero offsets
+//! that only its level Null finds, so the test is not made for it.
+
+use nalgebra::Vector3;
+
+/// Below this spread of the rate vector (the root of its covariance's trace), rad/s, a window
+/// is still whatever its differences say: 0.5 °/s, the rest detector's own floor on |ω|
+/// (`filter::rest`).
+pub const MOTION_FLOOR_RAD_S: f64 = 0.5 * std::f64::consts::PI / 180.0;
+
+/// A still window's spread is its white noise (ratio 1, a few tenths more for a short
+/// window's sampling error or a gently low-passed log); beyond four times, the rates moved.
+pub const SPREAD_OVER_NOISE: f64 = 4.0;
+
+/// Fewer samples than this say nothing of their spread (a tenth of a second at 100 Hz).
+pub const MIN_SAMPLES: u64 = 10;
+
+/// Beyond this distance of the window's mean force from 1 g, fraction of g, the board
+/// accelerated: 0.03 g, the largest sensitivity error of the consumer datasheets (±1–3 %)
+/// and six times what the real logs at hand read at rest.
+pub const MAX_FORCE_DEVIATION_G: f64 = 0.03;
+
+/// What a window's rates say.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Stillness {
+    Still,
+    /// The rate vector spread by `spread_rad_s` (the root of its covariance's trace) where
+    /// white noise explains `white_rad_s`.
+    Moved {
+        spread_rad_s: f64,
+        white_rad_s: f64,
+    },
+    /// The mean specific force lies `deviation_m_s2` from 1 g: an acceleration held through
+    /// the window (a bend, a launch).
+    Accelerated {
+        deviation_m_s2: f64,
+    },
+    /// Too few samples to tell (none at all, where no window ran).
+    Unknown {
+        samples: u64,
+    },
+}
+
+impl Stillness {
+    pub fn is_still(&self) -> bool {
+        matches!(self, Stillness::Still)
+    }
+}
+
+/// The verdict on a window of `samples` rates whose per-axis variance about their mean is
+/// `variance` and whose successive differences have the per-axis mean square `step_mean_sq`;
+/// `mean_force_m_s2`, the window's mean specific force, where the accelerometers read
+/// without offsets to find (see the module's doc).
+pub fn judge(
+    samples: u64,
+    variance: &Vector3<f64>,
+    step_mean_sq: &Vector3<f64>,
+    mean_force_m_s2: Option<&Vector3<f64>>,
+) -> Stillness {
+    if samples < MIN_SAMPLES {
+        return Stillness::Unknown { samples };
+    }
+    let spread_rad_s = variance.sum().max(0.0).sqrt();
+    let white_rad_s = (step_mean_sq.sum() / 2.0).max(0.0).sqrt();
+    let g = crate::consts::STANDARD_GRAVITY_M_S2;
+    let deviation_m_s2 = mean_force_m_s2.map_or(0.0, |f| (f.norm() - g).abs());
+    if spread_rad_s > MOTION_FLOOR_RAD_S && spread_rad_s > SPREAD_OVER_NOISE * white_rad_s {
+        Stillness::Moved {
+            spread_rad_s,
+            white_rad_s,
+        }
+    } else if deviation_m_s2 > MAX_FORCE_DEVIATION_G * g {
+        Stillness::Accelerated { deviation_m_s2 }
+    } else {
+        Stillness::Still
+    }
+}
+
+/// A window's rates and forces, for [`judge`]: the rates' running mean and spread (Welford)
+/// and their successive differences' mean square, the forces' sum.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Window {
+    force_sum: Vector3<f64>,
+    n: u64,
+    mean: Vector3<f64>,
+    m2: Vector3<f64>,
+    previous: Option<Vector3<f64>>,
+    steps: u64,
+    step_sum_sq: Vector3<f64>,
+}
+
+impl Window {
+    pub fn add(&mut self, rate: &Vector3<f64>, force: &Vector3<f64>) {
+        self.force_sum += force;
+        self.n += 1;
+        let d = rate - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d.component_mul(&(rate - self.mean));
+        if let Some(p) = self.previous {
+            let step = rate - p;
+            self.steps += 1;
+            self.step_sum_sq += step.component_mul(&step);
+        }
+        self.previous = Some(*rate);
+    }
+
+    /// `force_known`: the accelerometers read without offsets to find (a log, a serial IMU).
+    pub fn verdict(&self, force_known: bool) -> Stillness {
+        let n = self.n.max(1) as f64;
+        let steps = self.steps.max(1) as f64;
+        let mean_force = self.force_sum / n;
+        judge(
+            self.n,
+            &(self.m2 / n),
+            &(self.step_sum_sq / steps),
+            force_known.then_some(&mean_force),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic stand-in for white noise: a linear congruential generator's uniform
+    /// draws, centred (σ = amplitude/√3).
+    fn noise(k: u64, amplitude: f64) -> f64 {
+        let x = (k
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407)
+            >> 11) as f64
+            / (1u64 << 53) as f64;
+        (2.0 * x - 1.0) * amplitude
+    }
+
+    const G: f64 = crate::consts::STANDARD_GRAVITY_M_S2;
+
+    fn window(rates: impl Iterator<Item = Vector3<f64>>) -> Stillness {
+        let mut w = Window::default();
+        for r in rates {
+            w.add(&r, &Vector3::new(0.0, 0.0, G));
+        }
+        w.verdict(true)
+    }
+
+    #[test]
+    fn white_noise_is_still_at_any_level() {
+        // From a quiet MEMS part (0.05 °/s) to a noisy analog gyro sampled fast (3 °/s): the
+        // differences tell the noise's own level.
+        for amplitude_deg_s in [0.05f64, 0.8, 3.0] {
+            let a = amplitude_deg_s.to_radians();
+            let v =
+                window((0..300).map(|k| {
+                    Vector3::new(noise(3 * k, a), noise(3 * k + 1, a), noise(3 * k + 2, a))
+                }));
+            assert_eq!(v, Stillness::Still, "{amplitude_deg_s} °/s of noise");
+        }
+    }
+
+    #[test]
+    fn a_hand_turning_the_board_has_moved_and_a_steady_offset_has_not() {
+        // A second at 300 Hz of a hand's swing: 40 °/s at 1.5 Hz about x, with noise.
+        let rate = |k: u64| {
+            let t = k as f64 / 300.0;
+            Vector3::new(
+                40f64.to_radians() * (2.0 * std::f64::consts::PI * 1.5 * t).sin(),
+                0.0,
+                0.0,
+            ) + Vector3::repeat(noise(k, 0.1f64.to_radians()))
+        };
+        match window((0..300).map(rate)) {
+            Stillness::Moved {
+                spread_rad_s,
+                white_rad_s,
+            } => {
+                assert!(spread_rad_s.to_degrees() > 10.0, "{spread_rad_s}");
+                assert!(white_rad_s < spread_rad_s / 20.0, "{white_rad_s}");
+            }
+            other => panic!("a swing read as {other:?}"),
+        }
+        // A gyro's offset of 3 °/s with noise is no motion.
+        let offset = Vector3::new(3f64.to_radians(), -1f64.to_radians(), 0.0);
+        let v = window((0..300).map(|k| offset + Vector3::repeat(noise(k, 0.1f64.to_radians()))));
+        assert_eq!(v, Stillness::Still);
+    }
+
+    #[test]
+    fn a_slow_drift_below_the_floor_is_still_and_few_samples_say_nothing() {
+        // A low-passed log's 0.3 °/s of slow wobble: its differences are tiny, but it stays
+        // under the floor.
+        let v = window(
+            (0..300).map(|k| Vector3::new(0.3f64.to_radians() * (k as f64 / 40.0).sin(), 0.0, 0.0)),
+        );
+        assert_eq!(v, Stillness::Still);
+        let v = window((0..5).map(|k| Vector3::repeat(k as f64)));
+        assert_eq!(v, Stillness::Unknown { samples: 5 });
+        assert_eq!(
+            Window::default().verdict(true),
+            Stillness::Unknown { samples: 0 }
+        );
+    }
+
+    #[test]
+    fn a_steady_bend_is_told_by_its_force_where_the_accelerometers_need_no_null() {
+        // A car at 10 m/s turning at 15 °/s: a constant rate, and 2.6 m/s² across it.
+        let yaw = 15f64.to_radians();
+        let force = Vector3::new(10.0 * yaw, 0.0, G);
+        let mut w = Window::default();
+        for k in 0..200 {
+            let noise = Vector3::repeat(noise(k, 0.05f64.to_radians()));
+            w.add(&(Vector3::new(0.0, 0.0, yaw) + noise), &force);
+        }
+        match w.verdict(true) {
+            Stillness::Accelerated { deviation_m_s2 } => {
+                assert!(
+                    (deviation_m_s2 / G - 0.035).abs() < 0.002,
+                    "{deviation_m_s2}"
+                );
+            }
+            other => panic!("a bend read as {other:?}"),
+        }
+        // The seed's board reads its force through offsets only its Null finds: no test.
+        assert_eq!(w.verdict(false), Stillness::Still);
+        // A board at rest whose accelerometers read 2 % high is still.
+        let mut w = Window::default();
+        for k in 0..200 {
+            w.add(
+                &Vector3::repeat(noise(k, 0.05f64.to_radians())),
+                &Vector3::new(0.0, 0.0, 1.02 * G),
+            );
+        }
+        assert_eq!(w.verdict(true), Stillness::Still);
+    }
+}
