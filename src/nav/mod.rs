@@ -268,8 +268,15 @@ impl Navigator {
             }
             Command::NullStop => {
                 let event = self.front.null_stop();
-                if let (Some(f), NavEvent::NullFinished { .. }) = (self.filter.as_mut(), &event) {
-                    f.null_taken();
+                if let Some(f) = self.filter.as_mut() {
+                    match &event {
+                        NavEvent::NullFinished { .. } => {
+                            f.null_ended();
+                            f.null_taken();
+                        }
+                        NavEvent::NullMoved { .. } => f.null_ended(),
+                        _ => {}
+                    }
                 }
                 vec![event]
             }
@@ -465,7 +472,10 @@ mod tests {
             filter: Some(filter::FilterSettings::for_unknown_imu()),
             ..NavSettings::default()
         };
-        for swinging in [true, false] {
+        // Swinging through the Null; still; still, with a second between the Null's end and
+        // Initialize (the Cockpit's keys: the records after the Null have its offsets taken
+        // off, and a window that went on through them read the offsets' step as a motion).
+        for (swinging, wait) in [(true, false), (false, false), (false, true)] {
             let mut nav = Navigator::new(BoardSpec::seed_board(), settings);
             let mut events = Vec::new();
             let sample = |k: u64| {
@@ -499,11 +509,23 @@ mod tests {
                 nav.process(&sample(k), &mut events);
             }
             let null = nav.command(Command::NullStop);
+            if wait {
+                for k in 300..600 {
+                    nav.process(&sample(k), &mut events);
+                }
+            }
             let started = nav.command(Command::Initialize);
-            let in_motion = started.iter().find_map(|e| match e {
-                NavEvent::Filter(FilterEvent::Started { in_motion, .. }) => Some(*in_motion),
-                _ => None,
-            });
+            let (in_motion, tilt_deg) = started
+                .iter()
+                .find_map(|e| match e {
+                    NavEvent::Filter(FilterEvent::Started {
+                        in_motion,
+                        tilt_deg,
+                        ..
+                    }) => Some((*in_motion, *tilt_deg)),
+                    _ => None,
+                })
+                .expect("the filter started");
             if swinging {
                 assert!(
                     matches!(
@@ -516,8 +538,18 @@ mod tests {
                     "{null:?}"
                 );
                 assert!(nav.front.null_means().is_none());
-                let m = in_motion.flatten().expect("a start in motion");
+                let m = in_motion.expect("a start in motion");
                 assert!((m.gyro_bias_sigma_deg_s - 1.0).abs() < 1e-9, "{m:?}");
+                // The window's forces turned into its last sample's frame: the board's last
+                // bank, 8.5°, give or take the offset's 2 °/s turned over the second (the
+                // plain mean says 4.2°, forces turned the wrong way about 0°).
+                let last_bank_deg = (40f64.to_radians() / (3.0 * std::f64::consts::PI)
+                    * (1.0 - (3.0 * std::f64::consts::PI * 299.0 / 300.0).cos()))
+                .to_degrees();
+                assert!(
+                    (tilt_deg - last_bank_deg).abs() < 1.5,
+                    "{tilt_deg} against {last_bank_deg}"
+                );
             } else {
                 let NavEvent::NullFinished {
                     offsets: NullOffsets::Si { gyro_rad_s, .. },
@@ -527,7 +559,8 @@ mod tests {
                     panic!("{null:?}");
                 };
                 assert!((gyro_rad_s - offset).norm() < 1e-3, "{gyro_rad_s}");
-                assert_eq!(in_motion, Some(None));
+                assert_eq!(in_motion, None, "waited {wait}");
+                assert!(tilt_deg < 0.01, "{tilt_deg}");
             }
         }
     }

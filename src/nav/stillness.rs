@@ -29,6 +29,8 @@
 
 use nalgebra::Vector3;
 
+use crate::nav::filter::grade::Differences;
+
 /// Below this spread of the rate vector (the root of its covariance's trace), rad/s, a window
 /// is still whatever its differences say: 0.5 °/s, the rest detector's own floor on |ω|
 /// (`filter::rest`).
@@ -102,44 +104,62 @@ pub fn judge(
     }
 }
 
-/// A window's rates and forces, for [`judge`]: the rates' running mean and spread (Welford)
-/// and their successive differences' mean square, the forces' sum.
+/// Welford's running mean and variance of a 3-vector, per axis: a window's spread (the
+/// filter's rest window keeps one per sensor, the Null's judge one for the rates).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Spread {
+    pub n: u64,
+    pub mean: Vector3<f64>,
+    m2: Vector3<f64>,
+}
+
+impl Spread {
+    pub fn add(&mut self, x: &Vector3<f64>) {
+        self.n += 1;
+        let d = x - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d.component_mul(&(x - self.mean));
+    }
+
+    /// Per-axis variance (zero below two samples).
+    pub fn variance(&self) -> Vector3<f64> {
+        if self.n < 2 {
+            Vector3::zeros()
+        } else {
+            self.m2 / (self.n - 1) as f64
+        }
+    }
+
+    /// Largest per-axis standard deviation, from 20 samples on.
+    pub fn sigma(&self) -> Option<f64> {
+        (self.n >= 20).then(|| self.variance().map(f64::sqrt).max())
+    }
+}
+
+/// A window's rates and forces, for [`judge`]: the rates' spread and their successive
+/// differences, the forces' mean — the same statistics the filter's rest window keeps, so
+/// that the Null and the filter judge a window alike.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Window {
-    force_sum: Vector3<f64>,
-    n: u64,
-    mean: Vector3<f64>,
-    m2: Vector3<f64>,
-    previous: Option<Vector3<f64>>,
-    steps: u64,
-    step_sum_sq: Vector3<f64>,
+    rates: Spread,
+    rate_steps: Differences,
+    forces: Spread,
 }
 
 impl Window {
-    pub fn add(&mut self, rate: &Vector3<f64>, force: &Vector3<f64>) {
-        self.force_sum += force;
-        self.n += 1;
-        let d = rate - self.mean;
-        self.mean += d / self.n as f64;
-        self.m2 += d.component_mul(&(rate - self.mean));
-        if let Some(p) = self.previous {
-            let step = rate - p;
-            self.steps += 1;
-            self.step_sum_sq += step.component_mul(&step);
-        }
-        self.previous = Some(*rate);
+    pub fn add(&mut self, rate_rad_s: &Vector3<f64>, force_m_s2: &Vector3<f64>) {
+        self.rates.add(rate_rad_s);
+        self.rate_steps.add(rate_rad_s);
+        self.forces.add(force_m_s2);
     }
 
     /// `force_known`: the accelerometers read without offsets to find (a log, a serial IMU).
     pub fn verdict(&self, force_known: bool) -> Stillness {
-        let n = self.n.max(1) as f64;
-        let steps = self.steps.max(1) as f64;
-        let mean_force = self.force_sum / n;
         judge(
-            self.n,
-            &(self.m2 / n),
-            &(self.step_sum_sq / steps),
-            force_known.then_some(&mean_force),
+            self.rates.n,
+            &self.rates.variance(),
+            &self.rate_steps.mean_sq(),
+            force_known.then_some(&self.forces.mean),
         )
     }
 }
@@ -148,14 +168,15 @@ impl Window {
 mod tests {
     use super::*;
 
-    /// A deterministic stand-in for white noise: a linear congruential generator's uniform
-    /// draws, centred (σ = amplitude/√3).
+    /// A deterministic stand-in for white noise: SplitMix64's k-th output (Steele et al.,
+    /// 2014; each output mixes its counter fully, so successive k are independent draws),
+    /// as a centred uniform draw (σ = amplitude/√3).
     fn noise(k: u64, amplitude: f64) -> f64 {
-        let x = (k
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407)
-            >> 11) as f64
-            / (1u64 << 53) as f64;
+        let mut z = k.wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        let x = (z >> 11) as f64 / (1u64 << 53) as f64;
         (2.0 * x - 1.0) * amplitude
     }
 

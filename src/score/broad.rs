@@ -38,12 +38,12 @@ pub struct Trial {
 impl Trial {
     /// The trial from `s` seconds after its movement phase began: a log that starts in
     /// motion. `None` where the movement phase (or the trial) is shorter.
-    pub fn started_in_motion(&self, s: f64) -> Option<Trial> {
+    pub fn started_in_motion(&self, start_s: f64) -> Option<Trial> {
         let first = self.rows.iter().find(|r| r.scored)?.reading.t_s();
         let start = self
             .rows
             .iter()
-            .position(|r| r.scored && r.reading.t_s() >= first + s)?;
+            .position(|r| r.scored && r.reading.t_s() >= first + start_s)?;
         Some(Trial {
             name: self.name.clone(),
             rows: self.rows[start..].to_vec(),

@@ -375,6 +375,20 @@ impl Filter {
         }
     }
 
+    /// The states a GPS update leaves alone: none, but while the heading is unknown the
+    /// whole attitude. Its heading is then left alone by every update (`try_update_spread`),
+    /// and what a wrong heading does to a moving board's velocity — tens of degrees of it
+    /// turn the velocity's direction, far from the small-angle model — the updates would
+    /// push into the tilt instead, the one attitude they may move: a car data set whose log
+    /// began in a bend (tilt from its centripetal force 15° off, heading unknown) swung its
+    /// pitch through 40° until the course gave the heading 14 s later (tilt RMS over its
+    /// first 30 s 15.7°). The tilt waits for the heading; the plumb line and the
+    /// zero-velocity updates still correct it.
+    fn gps_considered(&self) -> &'static [usize] {
+        const ATTITUDE: [usize; 3] = [ATT, ATT + 1, ATT + 2];
+        if self.heading_known { &[] } else { &ATTITUDE }
+    }
+
     /// A receiver (or a file) that gives positions only: does the board move? The rest
     /// detector cannot tell a steady acceleration from rest — a car pulling away at 1.5 m/s²
     /// reads a specific force constant in the body and 0.11 m/s² above g, under the detector's
@@ -393,20 +407,6 @@ impl Filter {
     /// accelerating board) allow at 4σ, its covariance has stopped telling the truth: the
     /// velocity's variance is widened by the disagreement, so that the next fixes, no longer
     /// refused, correct it (an event says so).
-    /// The states a GPS update leaves alone: none, but while the heading is unknown the
-    /// whole attitude. Its heading is then left alone by every update (`try_update_spread`),
-    /// and what a wrong heading does to a moving board's velocity — tens of degrees of it
-    /// turn the velocity's direction, far from the small-angle model — the updates would
-    /// push into the tilt instead, the one attitude they may move: a car data set whose log
-    /// began in a bend (tilt from its centripetal force 15° off, heading unknown) swung its
-    /// pitch through 40° until the course gave the heading 14 s later (tilt RMS over its
-    /// first 30 s 15.7°). The tilt waits for the heading; the plumb line and the
-    /// zero-velocity updates still correct it.
-    fn gps_considered(&self) -> &'static [usize] {
-        const ATTITUDE: [usize; 3] = [ATT, ATT + 1, ATT + 2];
-        if self.heading_known { &[] } else { &ATTITUDE }
-    }
-
     pub(super) fn motion_from_fixes(
         &mut self,
         t_s: f64,

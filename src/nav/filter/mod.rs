@@ -39,7 +39,7 @@ use crate::consts::STANDARD_GRAVITY_M_S2;
 use crate::nav::earth::EarthTerms;
 use crate::nav::gps::{GpsReader, GpsRefusal};
 use crate::nav::solution::{Sigma, Solution};
-use crate::nav::stillness;
+use crate::nav::stillness::{self, Spread};
 use crate::nav::strapdown::{self, Translation};
 use crate::sample::GpsFix;
 use crate::sample::SiSample;
@@ -167,6 +167,10 @@ pub const UNKNOWN_HEADING_SIGMA_RAD: f64 = std::f64::consts::PI / 1.732_050_807_
 /// find the tilt from there (a wider σ only makes the first linearised updates worse).
 const MAX_MOVING_TILT_SIGMA_RAD: f64 = 20.0 * std::f64::consts::PI / 180.0;
 
+/// Longest step between two samples of the rest window, s, that the window's turn is
+/// integrated across (a second: any log's interval is far shorter; a longer one is a gap).
+const MAX_WINDOW_STEP_S: f64 = 1.0;
+
 /// The smallest ranges of MEMS IMUs (±2 g, ±125 °/s: BMI160, ICM-42688, LSM6DSO): a reading
 /// beyond them can be a clipped one of any IMU, one within them cannot be the rail of one.
 const SMALLEST_ACCEL_RANGE_M_S2: f64 = 1.95 * STANDARD_GRAVITY_M_S2;
@@ -254,35 +258,6 @@ impl Default for PlumbLine {
     }
 }
 
-/// Welford running mean and variance of a 3-vector, per axis (the rest window's noise).
-#[derive(Debug, Clone, Copy, Default)]
-struct Spread {
-    n: u64,
-    mean: Vector3<f64>,
-    m2: Vector3<f64>,
-}
-
-impl Spread {
-    fn add(&mut self, x: &Vector3<f64>) {
-        self.n += 1;
-        let d = x - self.mean;
-        self.mean += d / self.n as f64;
-        self.m2 += d.component_mul(&(x - self.mean));
-    }
-    /// Per-axis variance (zero below two samples).
-    fn variance(&self) -> Vector3<f64> {
-        if self.n < 2 {
-            Vector3::zeros()
-        } else {
-            self.m2 / (self.n - 1) as f64
-        }
-    }
-    /// Largest per-axis standard deviation.
-    fn sigma(&self) -> Option<f64> {
-        (self.n >= 20).then(|| self.variance().map(f64::sqrt).max())
-    }
-}
-
 /// The error-state Kalman filter mode.
 pub struct Filter {
     /// The settings in force: those configured, or at Initialize those of the grade the rest
@@ -350,13 +325,20 @@ pub struct Filter {
     window_mag: Spread,
     /// A Null is running (its samples fill the window even after a first Initialize).
     window_open: bool,
+    /// The Null ended: the window's statistics stand as they were until Initialize. The
+    /// records after it have the Null's offsets taken off, and a window that held both
+    /// would read the offsets' step as a motion (and as noise).
+    window_judged: bool,
     /// The rest window's samples turned into the body frame of its first sample by the
     /// gyros (start-body from current-body), and the specific force and field summed in that
-    /// frame: a window that moved is averaged as if it had not (see `initialize`).
+    /// frame, with their counts: a window that moved is averaged as if it had not (see
+    /// `initialize`). These go on to Initialize, which aligns on the last sample's frame.
     window_turn: UnitQuaternion<f64>,
-    window_force_start: Vector3<f64>,
-    window_mag_start: Vector3<f64>,
-    window_previous_rate: Option<(Vector3<f64>, f64)>,
+    window_force_sum_first_m_s2: Vector3<f64>,
+    window_forces_turned: u64,
+    window_mag_sum_first_ut: Vector3<f64>,
+    window_fields_turned: u64,
+    window_previous_rate_rad_s: Option<(Vector3<f64>, f64)>,
     /// Initialize came with no window at all (no Null ran before it): the attitude is taken
     /// from the first sample that arrives.
     align_on_next_sample: bool,
@@ -449,9 +431,12 @@ impl Filter {
             window_mag: Spread::default(),
             window_open: false,
             window_turn: UnitQuaternion::identity(),
-            window_force_start: Vector3::zeros(),
-            window_mag_start: Vector3::zeros(),
-            window_previous_rate: None,
+            window_judged: false,
+            window_force_sum_first_m_s2: Vector3::zeros(),
+            window_forces_turned: 0,
+            window_mag_sum_first_ut: Vector3::zeros(),
+            window_fields_turned: 0,
+            window_previous_rate_rad_s: None,
             align_on_next_sample: false,
             window_span_s: None,
             last_values: [f64::NAN; 6],
@@ -503,9 +488,21 @@ impl Filter {
         self.window_mag = Spread::default();
         self.window_span_s = None;
         self.window_turn = UnitQuaternion::identity();
-        self.window_force_start = Vector3::zeros();
-        self.window_mag_start = Vector3::zeros();
-        self.window_previous_rate = None;
+        self.window_judged = false;
+        self.window_force_sum_first_m_s2 = Vector3::zeros();
+        self.window_forces_turned = 0;
+        self.window_mag_sum_first_ut = Vector3::zeros();
+        self.window_fields_turned = 0;
+        self.window_previous_rate_rad_s = None;
+        // A Null's window replaces the first sample an Initialize before it was waiting for.
+        self.align_on_next_sample = false;
+    }
+
+    /// The Null ended (with offsets or without): its window is judged as it stands.
+    pub fn null_ended(&mut self) {
+        if self.window_open || !self.initialized {
+            self.window_judged = true;
+        }
     }
 
     /// Initialize: align on the rest window (its means after the front end's corrections).
@@ -533,7 +530,11 @@ impl Filter {
             &self.window_gyro_steps.mean_sq(),
             (!self.configured.level_null).then_some(&self.window_accel.mean),
         );
-        let still = stillness.is_still();
+        // Too few samples to tell: where a Null took its offsets from them (the front end
+        // takes the operator's word for a short Null, as the seed did), so does the filter;
+        // a window of a sample or two and no Null (`--null-s 0`) is no rest.
+        let still = stillness.is_still()
+            || (matches!(stillness, stillness::Stillness::Unknown { .. }) && null_means.is_some());
         let window_to_now = self.window_turn.inverse();
         let n_window = self.window_accel.n.max(1) as f64;
         // The Null's mean, else the filter's own window, else (no rest seen at all) level.
@@ -541,20 +542,21 @@ impl Filter {
         // A window that moved keeps its mean's direction while it has one (a hand's second
         // of vigorous motion can leave a third of g: BROAD's trial 16), its σ saying how far
         // it is from g.
-        let moving_mean = window_to_now * (self.window_force_start / n_window);
-        let f_mean = if still {
+        let moving_mean = window_to_now
+            * (self.window_force_sum_first_m_s2 / self.window_forces_turned.max(1) as f64);
+        let f_found = if still {
             null_means
                 .map(|(f, _)| f)
                 .filter(plausible)
                 .or(Some(self.window_accel.mean).filter(plausible))
         } else {
             Some(moving_mean).filter(|f| f.norm() > 0.1 * STANDARD_GRAVITY_M_S2)
-        }
-        .unwrap_or(Vector3::z() * STANDARD_GRAVITY_M_S2);
+        };
+        let f_mean = f_found.unwrap_or(Vector3::z() * STANDARD_GRAVITY_M_S2);
         let mag_mean = if still {
             self.window_mag.mean
         } else {
-            window_to_now * (self.window_mag_start / self.window_mag.n.max(1) as f64)
+            window_to_now * (self.window_mag_sum_first_ut / self.window_fields_turned.max(1) as f64)
         };
         // The window's mean sample interval (0.01 s where it had fewer than two samples).
         let dt = match self.window_span_s {
@@ -699,13 +701,18 @@ impl Filter {
             // m/s² and 15° of tilt), the most that d allows.
             let g = STANDARD_GRAVITY_M_S2;
             let d = (f_mean.norm() - g).abs();
-            let motion_m_s2 = (s.gravity.motion_velocity_sigma_m_s / (n_window * dt))
-                .max((2.0 * g * d + d * d).sqrt());
+            let turned_s = self.window_forces_turned.max(1) as f64 * dt;
+            let motion_m_s2 =
+                (s.gravity.motion_velocity_sigma_m_s / turned_s).max((2.0 * g * d + d * d).sqrt());
             tilt_sigma = tilt_sigma
                 .hypot((motion_m_s2 / STANDARD_GRAVITY_M_S2).atan())
                 .min(MAX_MOVING_TILT_SIGMA_RAD);
             // No rest gave the offsets: the gyros' turn-on bias is all there is.
             gyro_bias_sigma = s.unnulled_gyro_bias_rad_s;
+            // No mean force to read a tilt from: level, knowing nothing.
+            if f_found.is_none() {
+                tilt_sigma = MAX_MOVING_TILT_SIGMA_RAD;
+            }
             MotionStart {
                 stillness,
                 tilt_sigma_deg: tilt_sigma.to_degrees(),
@@ -800,6 +807,7 @@ impl Filter {
         self.refresh_earth_rate();
         self.initialized = true;
         self.window_open = false;
+        self.window_judged = false;
         events.push(FilterEvent::Started {
             heading: heading_start,
             tilt_deg: up_body.angle(&Vector3::z()).to_degrees(),
@@ -890,28 +898,39 @@ impl Filter {
         let mag = imu.mag_body_ut.filter(|m| m.iter().all(|v| v.is_finite()));
         let fault = self.watch_faults(imu, events);
         if !self.initialized || self.window_open {
-            let first = self.window_span_s.map_or(imu.t_s, |(t0, _)| t0);
-            self.window_span_s = Some((first, imu.t_s));
-            self.window_accel.add(&imu.accel_body_m_s2);
-            self.window_gyro.add(&imu.gyro_body_rad_s);
-            self.window_accel_steps.add(&imu.accel_body_m_s2);
-            self.window_gyro_steps.add(&imu.gyro_body_rad_s);
-            if let Some(m) = mag {
-                self.window_mag.add(&m);
-            }
-            // The trapezoid of the raw rates: a gyro offset of 1 °/s turns this frame by 1°
-            // over a second, which only matters where the window moved by far more.
-            if let Some((w0, t0)) = self.window_previous_rate {
-                let dt = imu.t_s - t0;
-                if dt > 0.0 && dt < 1.0 {
-                    self.window_turn *=
-                        UnitQuaternion::from_scaled_axis((w0 + imu.gyro_body_rad_s) * (0.5 * dt));
+            if !self.window_judged {
+                let first = self.window_span_s.map_or(imu.t_s, |(t0, _)| t0);
+                self.window_span_s = Some((first, imu.t_s));
+                self.window_accel.add(&imu.accel_body_m_s2);
+                self.window_gyro.add(&imu.gyro_body_rad_s);
+                self.window_accel_steps.add(&imu.accel_body_m_s2);
+                self.window_gyro_steps.add(&imu.gyro_body_rad_s);
+                if let Some(m) = mag {
+                    self.window_mag.add(&m);
                 }
             }
-            self.window_previous_rate = Some((imu.gyro_body_rad_s, imu.t_s));
-            self.window_force_start += self.window_turn * imu.accel_body_m_s2;
+            // The raw rates turn the window's frame as the strapdown would: the trapezoid of
+            // an instant's rates, or an interval's mean rate alone. A gyro offset of 1 °/s
+            // turns this frame by 1° over a second, which only matters where the window moved
+            // by far more. Across a gap the turn is unknown and left out.
+            if let Some((w0, t0)) = self.window_previous_rate_rad_s {
+                let dt = imu.t_s - t0;
+                if dt > 0.0 && dt < MAX_WINDOW_STEP_S {
+                    let w1 = imu.gyro_body_rad_s;
+                    let rate = if self.settings.rate_is_interval_mean {
+                        w1
+                    } else {
+                        0.5 * (w0 + w1)
+                    };
+                    self.window_turn *= UnitQuaternion::from_scaled_axis(rate * dt);
+                }
+            }
+            self.window_previous_rate_rad_s = Some((imu.gyro_body_rad_s, imu.t_s));
+            self.window_force_sum_first_m_s2 += self.window_turn * imu.accel_body_m_s2;
+            self.window_forces_turned += 1;
             if let Some(m) = mag {
-                self.window_mag_start += self.window_turn * m;
+                self.window_mag_sum_first_ut += self.window_turn * m;
+                self.window_fields_turned += 1;
             }
             if self.align_on_next_sample {
                 self.align_on_next_sample = false;
