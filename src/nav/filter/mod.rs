@@ -34,12 +34,12 @@ pub mod north;
 pub mod rest;
 pub mod settings;
 pub mod stance;
+mod window;
 
 use crate::consts::STANDARD_GRAVITY_M_S2;
 use crate::nav::earth::EarthTerms;
 use crate::nav::gps::{GpsReader, GpsRefusal};
 use crate::nav::solution::{Sigma, Solution};
-use crate::nav::stillness::{self, Spread};
 use crate::nav::strapdown::{self, Translation};
 use crate::sample::GpsFix;
 use crate::sample::SiSample;
@@ -53,6 +53,7 @@ use north::{NorthStep, RestNorth};
 use rest::{RestDetector, RestSettings, TurnWindow};
 pub use settings::{FilterSettings, GpsSettings, GravitySettings, NoiseSource};
 use stance::StanceDetector;
+use window::RestWindow;
 
 /// A read-only snapshot of the filter for the visualiser and the tests.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -166,10 +167,6 @@ pub const UNKNOWN_HEADING_SIGMA_RAD: f64 = std::f64::consts::PI / 1.732_050_807_
 /// that swings a board reads gravity plus anything up to a g; the plumb line's first seconds
 /// find the tilt from there (a wider σ only makes the first linearised updates worse).
 const MAX_MOVING_TILT_SIGMA_RAD: f64 = 20.0 * std::f64::consts::PI / 180.0;
-
-/// Longest step between two samples of the rest window, s, that the window's turn is
-/// integrated across (a second: any log's interval is far shorter; a longer one is a gap).
-const MAX_WINDOW_STEP_S: f64 = 1.0;
 
 /// The smallest ranges of MEMS IMUs (±2 g, ±125 °/s: BMI160, ICM-42688, LSM6DSO): a reading
 /// beyond them can be a clipped one of any IMU, one within them cannot be the rail of one.
@@ -316,34 +313,13 @@ pub struct Filter {
     /// Earth's rotation (`north`).
     north: Option<RestNorth>,
     mag_ref: Option<MagReference>,
-    /// Rest window before Initialize: spreads for the noise, means for the alignment.
-    window_accel: Spread,
-    window_gyro: Spread,
-    /// The rest window's successive differences, for its grade (`grade`).
-    window_accel_steps: grade::Differences,
-    window_gyro_steps: grade::Differences,
-    window_mag: Spread,
+    /// The rest window Initialize aligns on (`window`).
+    window: RestWindow,
     /// A Null is running (its samples fill the window even after a first Initialize).
     window_open: bool,
-    /// The Null ended: the window's statistics stand as they were until Initialize. The
-    /// records after it have the Null's offsets taken off, and a window that held both
-    /// would read the offsets' step as a motion (and as noise).
-    window_judged: bool,
-    /// The rest window's samples turned into the body frame of its first sample by the
-    /// gyros (start-body from current-body), and the specific force and field summed in that
-    /// frame, with their counts: a window that moved is averaged as if it had not (see
-    /// `initialize`). These go on to Initialize, which aligns on the last sample's frame.
-    window_turn: UnitQuaternion<f64>,
-    window_force_sum_first_m_s2: Vector3<f64>,
-    window_forces_turned: u64,
-    window_mag_sum_first_ut: Vector3<f64>,
-    window_fields_turned: u64,
-    window_previous_rate_rad_s: Option<(Vector3<f64>, f64)>,
     /// Initialize came with no window at all (no Null ran before it): the attitude is taken
     /// from the first sample that arrives.
     align_on_next_sample: bool,
-    /// First and last sensor time of the window, s (its mean sample interval).
-    window_span_s: Option<(f64, f64)>,
     /// Stuck-channel watch: last value and since when it has not changed.
     last_values: [f64; 6],
     unchanged_since_s: [f64; 6],
@@ -424,21 +400,9 @@ impl Filter {
             stance: settings.stance.map(StanceDetector::new),
             north: None,
             mag_ref: None,
-            window_accel: Spread::default(),
-            window_gyro: Spread::default(),
-            window_accel_steps: grade::Differences::default(),
-            window_gyro_steps: grade::Differences::default(),
-            window_mag: Spread::default(),
+            window: RestWindow::default(),
             window_open: false,
-            window_turn: UnitQuaternion::identity(),
-            window_judged: false,
-            window_force_sum_first_m_s2: Vector3::zeros(),
-            window_forces_turned: 0,
-            window_mag_sum_first_ut: Vector3::zeros(),
-            window_fields_turned: 0,
-            window_previous_rate_rad_s: None,
             align_on_next_sample: false,
-            window_span_s: None,
             last_values: [f64::NAN; 6],
             unchanged_since_s: [0.0; 6],
             repeats: [0; 6],
@@ -481,19 +445,7 @@ impl Filter {
     /// after a first Initialize).
     pub fn rest_window_start(&mut self) {
         self.window_open = true;
-        self.window_accel = Spread::default();
-        self.window_gyro = Spread::default();
-        self.window_accel_steps = grade::Differences::default();
-        self.window_gyro_steps = grade::Differences::default();
-        self.window_mag = Spread::default();
-        self.window_span_s = None;
-        self.window_turn = UnitQuaternion::identity();
-        self.window_judged = false;
-        self.window_force_sum_first_m_s2 = Vector3::zeros();
-        self.window_forces_turned = 0;
-        self.window_mag_sum_first_ut = Vector3::zeros();
-        self.window_fields_turned = 0;
-        self.window_previous_rate_rad_s = None;
+        self.window = RestWindow::default();
         // A Null's window replaces the first sample an Initialize before it was waiting for.
         self.align_on_next_sample = false;
     }
@@ -501,7 +453,7 @@ impl Filter {
     /// The Null ended (with offsets or without): its window is judged as it stands.
     pub fn null_ended(&mut self) {
         if self.window_open || !self.initialized {
-            self.window_judged = true;
+            self.window.close_statistics();
         }
     }
 
@@ -513,7 +465,7 @@ impl Filter {
         null_means: Option<(Vector3<f64>, Vector3<f64>)>,
         events: &mut Vec<FilterEvent>,
     ) {
-        if self.window_accel.n == 0 && null_means.is_none() {
+        if self.window.is_empty() && null_means.is_none() {
             // Nothing to align on yet (a log started without a Null): the first sample is
             // the window.
             self.rest_window_start();
@@ -524,55 +476,44 @@ impl Filter {
         // took no offsets from it) and its mean force the gravity of no single attitude: the
         // samples turned into the last one's frame by the gyros are averaged instead, and the
         // start says how little that knows.
-        let stillness = stillness::judge(
-            self.window_gyro.n,
-            &self.window_gyro.variance(),
-            &self.window_gyro_steps.mean_sq(),
-            (!self.configured.level_null).then_some(&self.window_accel.mean),
-        );
+        let stillness = self.window.stillness(!self.configured.level_null);
         // Too few samples to tell: where a Null took its offsets from them (the front end
         // takes the operator's word for a short Null, as the seed did), so does the filter;
         // a window of a sample or two and no Null (`--null-s 0`) is no rest.
         let still = stillness.is_still()
-            || (matches!(stillness, stillness::Stillness::Unknown { .. }) && null_means.is_some());
-        let window_to_now = self.window_turn.inverse();
-        let n_window = self.window_accel.n.max(1) as f64;
+            || (matches!(stillness, crate::nav::stillness::Stillness::Unknown { .. })
+                && null_means.is_some());
+        let n_window = self.window.accel_m_s2.n.max(1) as f64;
         // The Null's mean, else the filter's own window, else (no rest seen at all) level.
         let plausible = |f: &Vector3<f64>| f.norm() > 0.5 * STANDARD_GRAVITY_M_S2;
         // A window that moved keeps its mean's direction while it has one (a hand's second
         // of vigorous motion can leave a third of g: BROAD's trial 16), its σ saying how far
         // it is from g.
-        let moving_mean = window_to_now
-            * (self.window_force_sum_first_m_s2 / self.window_forces_turned.max(1) as f64);
+        let moving_mean = self.window.turned_force_mean_m_s2();
         let f_found = if still {
             null_means
                 .map(|(f, _)| f)
                 .filter(plausible)
-                .or(Some(self.window_accel.mean).filter(plausible))
+                .or(Some(self.window.accel_m_s2.mean).filter(plausible))
         } else {
             Some(moving_mean).filter(|f| f.norm() > 0.1 * STANDARD_GRAVITY_M_S2)
         };
         let f_mean = f_found.unwrap_or(Vector3::z() * STANDARD_GRAVITY_M_S2);
         let mag_mean = if still {
-            self.window_mag.mean
+            self.window.mag_ut.mean
         } else {
-            window_to_now * (self.window_mag_sum_first_ut / self.window_fields_turned.max(1) as f64)
+            self.window.turned_field_mean_ut()
         };
         // The window's mean sample interval (0.01 s where it had fewer than two samples).
-        let dt = match self.window_span_s {
-            Some((t0, t1)) if t1 > t0 && self.window_accel.n > 1 => {
-                (t1 - t0) / (self.window_accel.n - 1) as f64
-            }
-            _ => 0.01,
-        };
+        let dt = self.window.mean_interval_s();
         // What IMU this is, where the settings leave it to the rest window.
         let judgement = grade::judge(
-            self.window_gyro.n,
+            self.window.gyro_rad_s.n,
             dt,
-            &self.window_gyro.variance(),
-            &self.window_gyro_steps,
-            &self.window_accel.variance(),
-            &self.window_accel_steps,
+            &self.window.gyro_rad_s.variance(),
+            &self.window.gyro_steps,
+            &self.window.accel_m_s2.variance(),
+            &self.window.accel_steps,
         )
         .filter(|_| self.configured.grade == grade::GradeChoice::FromRestWindow && still);
         self.settings = match judgement {
@@ -594,11 +535,11 @@ impl Filter {
             let measured = |sigma: Option<f64>| sigma.filter(|_| still);
             self.noise = ProcessNoise {
                 gyro_rad_s_rt_hz: density(
-                    measured(self.window_gyro.sigma()),
+                    measured(self.window.gyro_rad_s.sigma()),
                     floor.gyro_rad_s_rt_hz,
                 ),
                 accel_m_s2_rt_hz: density(
-                    measured(self.window_accel.sigma()),
+                    measured(self.window.accel_m_s2.sigma()),
                     floor.accel_m_s2_rt_hz,
                 ),
                 ..bias
@@ -629,7 +570,7 @@ impl Filter {
         // (its samples are raw — the Null's offsets came after them), levelled. At the first
         // Initialize only: a later Null's window has the first one's offsets taken off, and
         // what is left is no rotation to point with (after a turn it can even have Ω's length).
-        let window_s = self.window_gyro.n as f64 * dt;
+        let window_s = self.window.gyro_rad_s.n as f64 * dt;
         let gyrocompass = self
             .settings
             .gyrocompass_bias_rad_s
@@ -639,7 +580,7 @@ impl Filter {
                 self.gyrocompass_over(
                     &world_from_body,
                     bias,
-                    &self.window_gyro.mean,
+                    &self.window.gyro_rad_s.mean,
                     window_s.max(dt),
                 )
             });
@@ -649,7 +590,7 @@ impl Filter {
         }
         let mut from_mag = false;
         self.mag_ref = None;
-        if self.window_mag.n > 0 {
+        if self.window.mag_ut.n > 0 {
             // The field is judged first (norm and dip do not depend on the heading); only an
             // Earth field may set the heading.
             let field_world = world_from_body * mag_mean;
@@ -701,7 +642,7 @@ impl Filter {
             // m/s² and 15° of tilt), the most that d allows.
             let g = STANDARD_GRAVITY_M_S2;
             let d = (f_mean.norm() - g).abs();
-            let turned_s = self.window_forces_turned.max(1) as f64 * dt;
+            let turned_s = self.window.turned_span_s(dt);
             let motion_m_s2 =
                 (s.gravity.motion_velocity_sigma_m_s / turned_s).max((2.0 * g * d + d * d).sqrt());
             tilt_sigma = tilt_sigma
@@ -789,11 +730,11 @@ impl Filter {
         // records arrive with the Null's offsets (its window's mean) taken off; until the
         // detector has had twice its hold time to call the rest, an unheld record is no end.
         self.north = gyrocompass.map(|_| {
-            let offset = null_means.map_or_else(Vector3::zeros, |_| self.window_gyro.mean);
-            let last_s = self.window_span_s.map_or(0.0, |(_, t1)| t1);
+            let offset = null_means.map_or_else(Vector3::zeros, |_| self.window.gyro_rad_s.mean);
+            let last_s = self.window.span_s.map_or(0.0, |(_, t1)| t1);
             RestNorth::start(
-                self.window_gyro.mean,
-                self.window_gyro.n,
+                self.window.gyro_rad_s.mean,
+                self.window.gyro_rad_s.n,
                 offset,
                 dt,
                 last_s + 2.0 * self.rest.min_still_s(),
@@ -807,7 +748,6 @@ impl Filter {
         self.refresh_earth_rate();
         self.initialized = true;
         self.window_open = false;
-        self.window_judged = false;
         events.push(FilterEvent::Started {
             heading: heading_start,
             tilt_deg: up_body.angle(&Vector3::z()).to_degrees(),
@@ -898,40 +838,8 @@ impl Filter {
         let mag = imu.mag_body_ut.filter(|m| m.iter().all(|v| v.is_finite()));
         let fault = self.watch_faults(imu, events);
         if !self.initialized || self.window_open {
-            if !self.window_judged {
-                let first = self.window_span_s.map_or(imu.t_s, |(t0, _)| t0);
-                self.window_span_s = Some((first, imu.t_s));
-                self.window_accel.add(&imu.accel_body_m_s2);
-                self.window_gyro.add(&imu.gyro_body_rad_s);
-                self.window_accel_steps.add(&imu.accel_body_m_s2);
-                self.window_gyro_steps.add(&imu.gyro_body_rad_s);
-                if let Some(m) = mag {
-                    self.window_mag.add(&m);
-                }
-            }
-            // The raw rates turn the window's frame as the strapdown would: the trapezoid of
-            // an instant's rates, or an interval's mean rate alone. A gyro offset of 1 °/s
-            // turns this frame by 1° over a second, which only matters where the window moved
-            // by far more. Across a gap the turn is unknown and left out.
-            if let Some((w0, t0)) = self.window_previous_rate_rad_s {
-                let dt = imu.t_s - t0;
-                if dt > 0.0 && dt < MAX_WINDOW_STEP_S {
-                    let w1 = imu.gyro_body_rad_s;
-                    let rate = if self.settings.rate_is_interval_mean {
-                        w1
-                    } else {
-                        0.5 * (w0 + w1)
-                    };
-                    self.window_turn *= UnitQuaternion::from_scaled_axis(rate * dt);
-                }
-            }
-            self.window_previous_rate_rad_s = Some((imu.gyro_body_rad_s, imu.t_s));
-            self.window_force_sum_first_m_s2 += self.window_turn * imu.accel_body_m_s2;
-            self.window_forces_turned += 1;
-            if let Some(m) = mag {
-                self.window_mag_sum_first_ut += self.window_turn * m;
-                self.window_fields_turned += 1;
-            }
+            self.window
+                .add(imu, mag.as_ref(), self.settings.rate_is_interval_mean);
             if self.align_on_next_sample {
                 self.align_on_next_sample = false;
                 self.initialize(None, events);
