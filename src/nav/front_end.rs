@@ -5,7 +5,7 @@
 use super::NavEvent;
 use super::nulling::Nuller;
 use super::sensor_model::SensorModel;
-use super::stillness::{Stillness, Window};
+use super::stillness::Window;
 use crate::board::{BoardSpec, CHANNEL_COUNT, CHANNELS};
 use crate::consts::STANDARD_GRAVITY_M_S2;
 use crate::sample::{RawSample, Reading, SiSample};
@@ -75,12 +75,7 @@ impl FrontEnd {
         // Without a level Null the accelerometers read without offsets to find.
         let stillness = self.null_window.verdict(!self.level_null);
         match self.nuller.finish() {
-            Some(r)
-                if matches!(
-                    stillness,
-                    Stillness::Moved { .. } | Stillness::Accelerated { .. }
-                ) =>
-            {
+            Some(r) if stillness.moved() => {
                 self.null_means = None;
                 NavEvent::NullMoved {
                     samples: r.samples,
@@ -109,8 +104,9 @@ impl FrontEnd {
             let channels = self.sensors.null_channels(reading);
             self.nuller.add(&channels);
             let si = self.sensors.to_si(reading);
+            let field = si.mag_body_ut.filter(|m| m.iter().all(|v| v.is_finite()));
             self.null_window
-                .add(&si.gyro_body_rad_s, &si.accel_body_m_s2);
+                .add(&si.gyro_body_rad_s, &si.accel_body_m_s2, field.as_ref());
             return si;
         }
         self.sensors.to_si(reading)

@@ -458,6 +458,61 @@ mod tests {
         assert!(events.is_empty());
     }
 
+    /// A 9-axis log whose Null ran on a turntable (30 °/s about the vertical, level, at its
+    /// centre): a constant rate and no centripetal force, which only the field's sweep tells
+    /// from an offset — no offsets, and the filter starts in motion.
+    #[test]
+    fn a_null_on_a_turntable_is_told_by_the_magnetometer() {
+        use nalgebra::{Rotation3, Vector3};
+        let settings = NavSettings {
+            level_null: false,
+            filter: Some(filter::FilterSettings::for_unknown_imu()),
+            ..NavSettings::default()
+        };
+        let mut nav = Navigator::new(BoardSpec::seed_board(), settings);
+        let mut events = Vec::new();
+        let yaw_rate = 30f64.to_radians();
+        nav.command(Command::NullStart);
+        for k in 0..300u64 {
+            let t = k as f64 / 300.0;
+            let wobble = 1e-4 * (((k * 7919) % 13) as f64 - 6.0);
+            let field = Rotation3::from_axis_angle(&Vector3::z_axis(), -yaw_rate * t)
+                * Vector3::new(0.0, 21.0, -44.0);
+            let reading = Reading::Si(SiSample {
+                seq: k,
+                t_s: t,
+                accel_body_m_s2: Vector3::new(0.0, 0.0, STANDARD_GRAVITY_M_S2),
+                gyro_body_rad_s: Vector3::new(wobble, -wobble, yaw_rate + wobble),
+                mag_body_ut: Some(field + Vector3::repeat(wobble * 1e3)),
+                temp_c: None,
+            });
+            nav.process(&reading, &mut events);
+        }
+        let null = nav.command(Command::NullStop);
+        assert!(
+            matches!(
+                null[0],
+                NavEvent::NullMoved {
+                    stillness: stillness::Stillness::Turned { .. },
+                    ..
+                }
+            ),
+            "{null:?}"
+        );
+        assert!(nav.front.null_means().is_none());
+        let started = nav.command(Command::Initialize);
+        assert!(
+            started.iter().any(|e| matches!(
+                e,
+                NavEvent::Filter(FilterEvent::Started {
+                    in_motion: Some(_),
+                    ..
+                })
+            )),
+            "{started:?}"
+        );
+    }
+
     /// A log whose Null falls on a hand swinging the board (40 °/s at 1.5 Hz about x, on a
     /// gyro whose offset is 2 °/s): the Null says the board moved and takes no offsets — a
     /// mean over a swing is the swing's, not the gyro's zero — and the filter starts in

@@ -26,6 +26,14 @@
 //! gnss-ins-sim parts read 0.5–4 mg off), a mean force more than [`MAX_FORCE_DEVIATION_G`]
 //! from 1 g is motion too. The seed's board reads its accelerometers through zero offsets
 //! that only its level Null finds, so the test is not made for it.
+//!
+//! A turn at the board's own centre — a turntable, a chair spun with the board on it — has
+//! neither: a constant rate and no centripetal force. Where the source has a magnetometer
+//! the field tells it: a still board's field stands still in the body frame, a turning
+//! board's sweeps round it, the same spread-against-differences test with its own floor,
+//! [`MIN_FIELD_SPREAD_FRACTION`] of the field — a turn about the vertical of at least ~25°
+//! over the window at 47° N (a 1 s Null on a turntable at 30 °/s; a slower turn still passes
+//! for an offset).
 
 use nalgebra::Vector3;
 
@@ -48,6 +56,21 @@ pub const MIN_SAMPLES: u64 = 10;
 /// and six times what the real logs at hand read at rest.
 pub const MAX_FORCE_DEVIATION_G: f64 = 0.03;
 
+/// Below this spread of the field vector, fraction of the field's length, a window is still
+/// whatever the field's differences say: 5 %, 2.4 µT of the 49 µT field at 47° N. A still
+/// board's field spreads by its noise, 0.3–1.5 µT on consumer magnetometers (BROAD's IMU in
+/// its trials' first second: 1.1–1.3 µT, 2.5–2.9 % of its 44 µT, at twice the white noise
+/// its differences show) — and a
+/// magnetometer read slower than the gyros repeats its samples, so its differences
+/// understate that noise and the floor decides. A steady turn of Θ over the window sweeps the
+/// field's part across the turn's axis, B⊥, and spreads it by B⊥Θ/√12: about the vertical at
+/// 47° N (B⊥ 21 µT) the floor is a turn of 23°.
+pub const MIN_FIELD_SPREAD_FRACTION: f64 = 0.05;
+
+/// A field shorter than this, µT, is no field to judge by (a magnetometer that reads zeros;
+/// the Earth's is 25–65 µT).
+pub const MIN_FIELD_UT: f64 = 10.0;
+
 /// What a window's rates say.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Stillness {
@@ -63,6 +86,12 @@ pub enum Stillness {
     Accelerated {
         deviation_m_s2: f64,
     },
+    /// The magnetic field swept round the body by `spread_ut` (the root of its covariance's
+    /// trace) where its noise explains `white_ut`, while the rates held steady: a steady turn.
+    Turned {
+        spread_ut: f64,
+        white_ut: f64,
+    },
     /// Too few samples to tell (none at all, where no window ran).
     Unknown {
         samples: u64,
@@ -73,29 +102,53 @@ impl Stillness {
     pub fn is_still(&self) -> bool {
         matches!(self, Stillness::Still)
     }
+
+    /// The window moved (rates, force or field say so; not where too few samples tell).
+    pub fn moved(&self) -> bool {
+        matches!(
+            self,
+            Stillness::Moved { .. } | Stillness::Accelerated { .. } | Stillness::Turned { .. }
+        )
+    }
 }
 
-/// The verdict on a window of `samples` rates whose per-axis variance about their mean is
-/// `variance` and whose successive differences have the per-axis mean square `step_mean_sq`;
-/// `mean_force_m_s2`, the window's mean specific force, where the accelerometers read
-/// without offsets to find (see the module's doc).
+/// The verdict on a window: its rates' spread and successive differences, the same of its
+/// magnetic field where the source has one, and `mean_force_m_s2`, the window's mean specific
+/// force, where the accelerometers read without offsets to find (see the module's doc).
 pub fn judge(
-    samples: u64,
-    variance: &Vector3<f64>,
-    step_mean_sq: &Vector3<f64>,
+    rates_rad_s: &Spread,
+    rate_steps: &Differences,
+    field_ut: Option<(&Spread, &Differences)>,
     mean_force_m_s2: Option<&Vector3<f64>>,
 ) -> Stillness {
+    let samples = rates_rad_s.n;
     if samples < MIN_SAMPLES {
         return Stillness::Unknown { samples };
     }
-    let spread_rad_s = variance.sum().max(0.0).sqrt();
-    let white_rad_s = (step_mean_sq.sum() / 2.0).max(0.0).sqrt();
+    // The spread of a vector (the root of its covariance's trace) and what white noise
+    // explains of it: σ_white = √(⟨Δx²⟩/2).
+    let spread = |x: &Spread| x.variance().sum().max(0.0).sqrt();
+    let white = |d: &Differences| (d.mean_sq().sum() / 2.0).max(0.0).sqrt();
+    let spread_rad_s = spread(rates_rad_s);
+    let white_rad_s = white(rate_steps);
     let g = crate::consts::STANDARD_GRAVITY_M_S2;
     let deviation_m_s2 = mean_force_m_s2.map_or(0.0, |f| (f.norm() - g).abs());
+    let turned = field_ut
+        .filter(|(f, _)| f.n >= MIN_SAMPLES && f.mean.norm() >= MIN_FIELD_UT)
+        .map(|(f, d)| (spread(f), white(d), f.mean.norm()))
+        .filter(|&(spread_ut, white_ut, norm_ut)| {
+            spread_ut > MIN_FIELD_SPREAD_FRACTION * norm_ut
+                && spread_ut > SPREAD_OVER_NOISE * white_ut
+        });
     if spread_rad_s > MOTION_FLOOR_RAD_S && spread_rad_s > SPREAD_OVER_NOISE * white_rad_s {
         Stillness::Moved {
             spread_rad_s,
             white_rad_s,
+        }
+    } else if let Some((spread_ut, white_ut, _)) = turned {
+        Stillness::Turned {
+            spread_ut,
+            white_ut,
         }
     } else if deviation_m_s2 > MAX_FORCE_DEVIATION_G * g {
         Stillness::Accelerated { deviation_m_s2 }
@@ -143,22 +196,34 @@ impl Spread {
 pub struct Window {
     rates: Spread,
     rate_steps: Differences,
+    fields: Spread,
+    field_steps: Differences,
     forces: Spread,
 }
 
 impl Window {
-    pub fn add(&mut self, rate_rad_s: &Vector3<f64>, force_m_s2: &Vector3<f64>) {
+    /// One sample; `field_ut` where the source has a magnetometer.
+    pub fn add(
+        &mut self,
+        rate_rad_s: &Vector3<f64>,
+        force_m_s2: &Vector3<f64>,
+        field_ut: Option<&Vector3<f64>>,
+    ) {
         self.rates.add(rate_rad_s);
         self.rate_steps.add(rate_rad_s);
         self.forces.add(force_m_s2);
+        if let Some(f) = field_ut {
+            self.fields.add(f);
+            self.field_steps.add(f);
+        }
     }
 
     /// `force_known`: the accelerometers read without offsets to find (a log, a serial IMU).
     pub fn verdict(&self, force_known: bool) -> Stillness {
         judge(
-            self.rates.n,
-            &self.rates.variance(),
-            &self.rate_steps.mean_sq(),
+            &self.rates,
+            &self.rate_steps,
+            Some((&self.fields, &self.field_steps)),
             force_known.then_some(&self.forces.mean),
         )
     }
@@ -185,7 +250,7 @@ mod tests {
     fn window(rates: impl Iterator<Item = Vector3<f64>>) -> Stillness {
         let mut w = Window::default();
         for r in rates {
-            w.add(&r, &Vector3::new(0.0, 0.0, G));
+            w.add(&r, &Vector3::new(0.0, 0.0, G), None);
         }
         w.verdict(true)
     }
@@ -255,7 +320,7 @@ mod tests {
         let mut w = Window::default();
         for k in 0..200 {
             let noise = Vector3::repeat(noise(k, 0.05f64.to_radians()));
-            w.add(&(Vector3::new(0.0, 0.0, yaw) + noise), &force);
+            w.add(&(Vector3::new(0.0, 0.0, yaw) + noise), &force, None);
         }
         match w.verdict(true) {
             Stillness::Accelerated { deviation_m_s2 } => {
@@ -274,7 +339,62 @@ mod tests {
             w.add(
                 &Vector3::repeat(noise(k, 0.05f64.to_radians())),
                 &Vector3::new(0.0, 0.0, 1.02 * G),
+                None,
             );
+        }
+        assert_eq!(w.verdict(true), Stillness::Still);
+    }
+
+    /// The Earth's field at 47° N seen from a board turned by `yaw_rad` about its z axis,
+    /// with `noise_ut` of noise on each axis, µT.
+    fn field(yaw_rad: f64, k: u64, noise_ut: f64) -> Vector3<f64> {
+        let north_down = Vector3::new(0.0, 21.0, -44.0);
+        nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), -yaw_rad) * north_down
+            + Vector3::new(
+                noise(4 * k, noise_ut),
+                noise(4 * k + 1, noise_ut),
+                noise(4 * k + 2, noise_ut),
+            )
+    }
+
+    #[test]
+    fn a_steady_turn_at_the_boards_centre_is_told_by_its_field() {
+        // A turntable at 30 °/s for a second: the rate constant, no centripetal force, the
+        // field swept by 30°.
+        let yaw_rate = 30f64.to_radians();
+        let level = Vector3::new(0.0, 0.0, G);
+        let mut w = Window::default();
+        for k in 0..300 {
+            let rate = Vector3::new(0.0, 0.0, yaw_rate) + Vector3::repeat(noise(4 * k + 3, 1e-3));
+            w.add(
+                &rate,
+                &level,
+                Some(&field(yaw_rate * k as f64 / 300.0, k, 0.5)),
+            );
+        }
+        match w.verdict(true) {
+            Stillness::Turned {
+                spread_ut,
+                white_ut,
+            } => {
+                assert!(spread_ut > 2.5, "{spread_ut}");
+                assert!(white_ut < 1.0, "{white_ut}");
+            }
+            other => panic!("a turntable read as {other:?}"),
+        }
+        // The same board at rest, its magnetometer noisy (1.5 µT) and read at a third of the
+        // gyros' rate (each field held for three samples: the differences understate the
+        // noise): still.
+        let mut w = Window::default();
+        for k in 0..300 {
+            let rate = Vector3::new(0.0, 0.0, yaw_rate) + Vector3::repeat(noise(4 * k + 3, 1e-3));
+            w.add(&rate, &level, Some(&field(0.0, k / 3, 1.5)));
+        }
+        assert_eq!(w.verdict(true), Stillness::Still);
+        // A magnetometer that reads zeros says nothing.
+        let mut w = Window::default();
+        for _ in 0..300 {
+            w.add(&Vector3::zeros(), &level, Some(&Vector3::zeros()));
         }
         assert_eq!(w.verdict(true), Stillness::Still);
     }

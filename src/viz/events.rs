@@ -59,6 +59,13 @@ pub fn describe(e: &NavEvent) -> (EventLevel, String) {
                     " (its mean force lies {:.3} g from 1 g: an acceleration held through it)",
                     deviation_m_s2 / crate::consts::STANDARD_GRAVITY_M_S2
                 ),
+                crate::nav::stillness::Stillness::Turned {
+                    spread_ut,
+                    white_ut,
+                } => format!(
+                    " (its magnetic field swept round the board by {spread_ut:.2} µT where its \
+                     noise explains {white_ut:.2} µT, the rates steady: a steady turn)"
+                ),
                 _ => String::new(),
             };
             (

@@ -30,6 +30,7 @@ pub(super) struct RestWindow {
     /// The successive differences, for the class (`grade`) and the stillness.
     pub accel_steps: Differences,
     pub gyro_steps: Differences,
+    mag_steps: Differences,
     /// First and last sensor time of the statistics, s (their mean sample interval).
     pub span_s: Option<(f64, f64)>,
     /// A Null ended: the statistics stand as they are until the window starts again.
@@ -53,6 +54,7 @@ impl Default for RestWindow {
             mag_ut: Spread::default(),
             accel_steps: Differences::default(),
             gyro_steps: Differences::default(),
+            mag_steps: Differences::default(),
             span_s: None,
             judged: false,
             turn: UnitQuaternion::identity(),
@@ -96,6 +98,7 @@ impl RestWindow {
             self.gyro_steps.add(&imu.gyro_body_rad_s);
             if let Some(m) = mag_body_ut {
                 self.mag_ut.add(m);
+                self.mag_steps.add(m);
             }
         }
         if let Some((w0, t0)) = self.previous_rate_rad_s {
@@ -123,9 +126,9 @@ impl RestWindow {
     /// find (a log, a serial IMU), so the mean force's length says something (`stillness`).
     pub fn stillness(&self, force_known: bool) -> Stillness {
         stillness::judge(
-            self.gyro_rad_s.n,
-            &self.gyro_rad_s.variance(),
-            &self.gyro_steps.mean_sq(),
+            &self.gyro_rad_s,
+            &self.gyro_steps,
+            Some((&self.mag_ut, &self.mag_steps)),
             force_known.then_some(&self.accel_m_s2.mean),
         )
     }
