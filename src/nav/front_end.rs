@@ -14,8 +14,8 @@ use nalgebra::Vector3;
 pub struct FrontEnd {
     sensors: SensorModel,
     nuller: Nuller,
-    /// The running Null's rates and forces in SI, to tell whether the board was still during
-    /// it.
+    /// The running Null's rates, forces and field in SI, to tell whether the board was still
+    /// during it.
     null_window: Window,
     /// Whether a Null assumes the board level (the seed's procedure) or only still.
     level_null: bool,
@@ -104,9 +104,13 @@ impl FrontEnd {
             let channels = self.sensors.null_channels(reading);
             self.nuller.add(&channels);
             let si = self.sensors.to_si(reading);
-            let field = si.mag_body_ut.filter(|m| m.iter().all(|v| v.is_finite()));
-            self.null_window
-                .add(&si.gyro_body_rad_s, &si.accel_body_m_s2, field.as_ref());
+            // As the filter's window: a record that is not a number is no evidence.
+            let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
+            if finite(&si.gyro_body_rad_s) && finite(&si.accel_body_m_s2) {
+                let field = si.mag_body_ut.filter(finite);
+                self.null_window
+                    .add(&si.gyro_body_rad_s, &si.accel_body_m_s2, field.as_ref());
+            }
             return si;
         }
         self.sensors.to_si(reading)

@@ -529,20 +529,30 @@ mod tests {
         };
         // Swinging through the Null; still; still, with a second between the Null's end and
         // Initialize (the Cockpit's keys: the records after the Null have its offsets taken
-        // off, and a window that went on through them read the offsets' step as a motion).
-        for (swinging, wait) in [(true, false), (false, false), (false, true)] {
+        // off, and a window that went on through them read the offsets' step as a motion);
+        // the same, the board banked by 10° in that second (the gyros carry the Null's means
+        // through the turn).
+        for (swinging, wait, bank_after_deg_s) in [
+            (true, false, 0.0f64),
+            (false, false, 0.0),
+            (false, true, 0.0),
+            (false, true, 10.0),
+        ] {
             let mut nav = Navigator::new(BoardSpec::seed_board(), settings);
             let mut events = Vec::new();
             let sample = |k: u64| {
                 let t = k as f64 / 300.0;
+                let after_s = (t - 1.0).max(0.0);
                 let angle = if swinging {
                     40f64.to_radians() / (3.0 * std::f64::consts::PI)
                         * (1.0 - (3.0 * std::f64::consts::PI * t).cos())
                 } else {
-                    0.0
+                    bank_after_deg_s.to_radians() * after_s
                 };
                 let rate = if swinging {
                     40f64.to_radians() * (3.0 * std::f64::consts::PI * t).sin()
+                } else if after_s > 0.0 {
+                    bank_after_deg_s.to_radians()
                 } else {
                     0.0
                 };
@@ -615,7 +625,12 @@ mod tests {
                 };
                 assert!((gyro_rad_s - offset).norm() < 1e-3, "{gyro_rad_s}");
                 assert_eq!(in_motion, None, "waited {wait}");
-                assert!(tilt_deg < 0.01, "{tilt_deg}");
+                let bank_deg = bank_after_deg_s * 599.0 / 300.0 - bank_after_deg_s;
+                let bank_deg = if wait { bank_deg } else { 0.0 };
+                assert!(
+                    (tilt_deg - bank_deg).abs() < 0.05,
+                    "{tilt_deg} against {bank_deg}"
+                );
             }
         }
     }

@@ -31,13 +31,11 @@
 //! neither: a constant rate and no centripetal force. Where the source has a magnetometer
 //! the field tells it: a still board's field stands still in the body frame, a turning
 //! board's sweeps round it, the same spread-against-differences test with its own floor,
-//! [`MIN_FIELD_SPREAD_FRACTION`] of the field — a turn about the vertical of at least ~25°
+//! [`MIN_FIELD_SPREAD_FRACTION`] of the field — a turn about the vertical of at least 23°
 //! over the window at 47° N (a 1 s Null on a turntable at 30 °/s; a slower turn still passes
 //! for an offset).
 
 use nalgebra::Vector3;
-
-use crate::nav::filter::grade::Differences;
 
 /// Below this spread of the rate vector (the root of its covariance's trace), rad/s, a window
 /// is still whatever its differences say: 0.5 °/s, the rest detector's own floor on |ω|
@@ -71,7 +69,7 @@ pub const MIN_FIELD_SPREAD_FRACTION: f64 = 0.05;
 /// the Earth's is 25–65 µT).
 pub const MIN_FIELD_UT: f64 = 10.0;
 
-/// What a window's rates say.
+/// What a window's rates, mean force and field say.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Stillness {
     Still,
@@ -189,16 +187,63 @@ impl Spread {
     }
 }
 
-/// A window's rates and forces, for [`judge`]: the rates' spread and their successive
-/// differences, the forces' mean — the same statistics the filter's rest window keeps, so
-/// that the Null and the filter judge a window alike.
+/// The successive differences of one three-axis channel over a window: their mean square
+/// (what white noise explains) and the smallest nonzero step (the channel's resolution,
+/// `filter::grade`).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Differences {
+    previous: Option<Vector3<f64>>,
+    n: u64,
+    sum_sq: Vector3<f64>,
+    /// Smallest nonzero |Δ| per axis (∞ until one is seen).
+    smallest_step: Option<Vector3<f64>>,
+}
+
+impl Differences {
+    pub fn add(&mut self, x: &Vector3<f64>) {
+        if let Some(p) = self.previous {
+            let d = x - p;
+            self.n += 1;
+            self.sum_sq += d.component_mul(&d);
+            let step = self
+                .smallest_step
+                .get_or_insert(Vector3::repeat(f64::INFINITY));
+            for k in 0..3 {
+                if d[k] != 0.0 {
+                    step[k] = step[k].min(d[k].abs());
+                }
+            }
+        }
+        self.previous = Some(*x);
+    }
+
+    /// How many differences (one fewer than the samples).
+    pub fn count(&self) -> u64 {
+        self.n
+    }
+
+    /// The successive differences' mean square per axis (zero before two samples).
+    pub fn mean_sq(&self) -> Vector3<f64> {
+        self.sum_sq / self.n.max(1) as f64
+    }
+
+    /// The smallest nonzero step per axis (∞ on an axis that never changed; None before two
+    /// samples).
+    pub fn smallest_step(&self) -> Option<Vector3<f64>> {
+        self.smallest_step
+    }
+}
+
+/// A window's rates, forces and field, for [`judge`]: each one's spread and the rates' and
+/// the field's successive differences — the same statistics the filter's rest window keeps,
+/// so that the Null and the filter judge a window alike.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Window {
-    rates: Spread,
+    rates_rad_s: Spread,
     rate_steps: Differences,
-    fields: Spread,
+    fields_ut: Spread,
     field_steps: Differences,
-    forces: Spread,
+    forces_m_s2: Spread,
 }
 
 impl Window {
@@ -209,11 +254,11 @@ impl Window {
         force_m_s2: &Vector3<f64>,
         field_ut: Option<&Vector3<f64>>,
     ) {
-        self.rates.add(rate_rad_s);
+        self.rates_rad_s.add(rate_rad_s);
         self.rate_steps.add(rate_rad_s);
-        self.forces.add(force_m_s2);
+        self.forces_m_s2.add(force_m_s2);
         if let Some(f) = field_ut {
-            self.fields.add(f);
+            self.fields_ut.add(f);
             self.field_steps.add(f);
         }
     }
@@ -221,10 +266,10 @@ impl Window {
     /// `force_known`: the accelerometers read without offsets to find (a log, a serial IMU).
     pub fn verdict(&self, force_known: bool) -> Stillness {
         judge(
-            &self.rates,
+            &self.rates_rad_s,
             &self.rate_steps,
-            Some((&self.fields, &self.field_steps)),
-            force_known.then_some(&self.forces.mean),
+            Some((&self.fields_ut, &self.field_steps)),
+            force_known.then_some(&self.forces_m_s2.mean),
         )
     }
 }
@@ -391,10 +436,12 @@ mod tests {
             w.add(&rate, &level, Some(&field(0.0, k / 3, 1.5)));
         }
         assert_eq!(w.verdict(true), Stillness::Still);
-        // A magnetometer that reads zeros says nothing.
+        // A magnetometer that reads nothing but its noise (a zero field: a part left
+        // unconfigured) says nothing — its spread alone is all of its "field".
         let mut w = Window::default();
-        for _ in 0..300 {
-            w.add(&Vector3::zeros(), &level, Some(&Vector3::zeros()));
+        for k in 0..300 {
+            let smooth = Vector3::new((k as f64 / 20.0).sin(), (k as f64 / 25.0).cos(), 0.0);
+            w.add(&Vector3::zeros(), &level, Some(&(0.5 * smooth)));
         }
         assert_eq!(w.verdict(true), Stillness::Still);
     }

@@ -35,6 +35,7 @@
 //! against the spread, as an Allan variance at τ₀ against the variance), which needs no
 //! second pass over the window.
 
+use crate::nav::stillness::Differences;
 use nalgebra::Vector3;
 
 /// The gyros' white-noise density below which a log's IMU is taken for navigation grade,
@@ -92,54 +93,24 @@ impl Judgement {
     }
 }
 
-/// The successive differences of one three-axis channel over the rest window.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct Differences {
-    previous: Option<Vector3<f64>>,
-    n: u64,
-    sum_sq: Vector3<f64>,
-    /// Smallest nonzero |Δ| per axis (∞ until one is seen).
-    smallest_step: Option<Vector3<f64>>,
-}
-
-impl Differences {
-    pub fn add(&mut self, x: &Vector3<f64>) {
-        if let Some(p) = self.previous {
-            let d = x - p;
-            self.n += 1;
-            self.sum_sq += d.component_mul(&d);
-            let step = self
-                .smallest_step
-                .get_or_insert(Vector3::repeat(f64::INFINITY));
-            for k in 0..3 {
-                if d[k] != 0.0 {
-                    step[k] = step[k].min(d[k].abs());
-                }
-            }
+/// Per axis: the lag-one autocorrelation 1 − ⟨Δx²⟩ / 2σ² of a channel's successive
+/// `differences` and whether the spread σ spans [`MIN_STEPS_PER_SIGMA`] of the smallest
+/// change; `variance` is the window's per axis. A constant axis (σ 0) is neither white nor
+/// resolved.
+fn character(differences: &Differences, variance: &Vector3<f64>) -> ([f64; 3], [bool; 3]) {
+    let mut lag_one = [1.0; 3];
+    let mut resolved = [false; 3];
+    let step = differences
+        .smallest_step()
+        .unwrap_or(Vector3::repeat(f64::INFINITY));
+    let mean_sq = differences.mean_sq();
+    for k in 0..3 {
+        if differences.count() > 0 && variance[k] > 0.0 {
+            lag_one[k] = 1.0 - mean_sq[k] / (2.0 * variance[k]);
+            resolved[k] = variance[k].sqrt() >= MIN_STEPS_PER_SIGMA * step[k];
         }
-        self.previous = Some(*x);
     }
-
-    /// The successive differences' mean square per axis (zero before two samples).
-    pub fn mean_sq(&self) -> Vector3<f64> {
-        self.sum_sq / self.n.max(1) as f64
-    }
-
-    /// Per axis: the lag-one autocorrelation 1 − ⟨Δx²⟩ / 2σ² and whether the spread σ spans
-    /// [`MIN_STEPS_PER_SIGMA`] of the smallest change; `variance` is the window's per axis.
-    /// A constant axis (σ 0) is neither white nor resolved.
-    fn character(&self, variance: &Vector3<f64>) -> ([f64; 3], [bool; 3]) {
-        let mut lag_one = [1.0; 3];
-        let mut resolved = [false; 3];
-        let step = self.smallest_step.unwrap_or(Vector3::repeat(f64::INFINITY));
-        for k in 0..3 {
-            if self.n > 0 && variance[k] > 0.0 {
-                lag_one[k] = 1.0 - self.sum_sq[k] / self.n as f64 / (2.0 * variance[k]);
-                resolved[k] = variance[k].sqrt() >= MIN_STEPS_PER_SIGMA * step[k];
-            }
-        }
-        (lag_one, resolved)
-    }
+    (lag_one, resolved)
 }
 
 /// The grade a rest window shows: `samples` samples every `dt_s`, the per-axis variances and
@@ -156,8 +127,8 @@ pub fn judge(
     if samples < MIN_SAMPLES || dt_s.is_nan() || dt_s <= 0.0 {
         return None;
     }
-    let (gyro_lag, gyro_resolved) = gyro_differences.character(gyro_variance);
-    let (accel_lag, accel_resolved) = accel_differences.character(accel_variance);
+    let (gyro_lag, gyro_resolved) = character(gyro_differences, gyro_variance);
+    let (accel_lag, accel_resolved) = character(accel_differences, accel_variance);
     // White noise of density d sampled every dt has σ² = d²/dt (IEEE Std 952, Annex C).
     let gyro_noise = gyro_variance.max().max(0.0).sqrt() * dt_s.sqrt();
     let white = |lag: &[f64; 3]| lag.iter().all(|r| r.abs() <= MAX_LAG_ONE_CORRELATION);

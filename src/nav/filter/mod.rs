@@ -168,6 +168,11 @@ pub const UNKNOWN_HEADING_SIGMA_RAD: f64 = std::f64::consts::PI / 1.732_050_807_
 /// find the tilt from there (a wider σ only makes the first linearised updates worse).
 const MAX_MOVING_TILT_SIGMA_RAD: f64 = 20.0 * std::f64::consts::PI / 180.0;
 
+/// Beyond this turn between a Null's end and Initialize, rad, the Null's mean rate is no
+/// longer the still gyros' at the attitude Initialize finds (the gyrocompass is not tried):
+/// 1°, fifty times what a consumer gyro's noise turns a resting board by in a few seconds.
+const TURNED_SINCE_NULL_RAD: f64 = 1.0 * std::f64::consts::PI / 180.0;
+
 /// The smallest ranges of MEMS IMUs (±2 g, ±125 °/s: BMI160, ICM-42688, LSM6DSO): a reading
 /// beyond them can be a clipped one of any IMU, one within them cannot be the rail of one.
 const SMALLEST_ACCEL_RANGE_M_S2: f64 = 1.95 * STANDARD_GRAVITY_M_S2;
@@ -315,7 +320,8 @@ pub struct Filter {
     mag_ref: Option<MagReference>,
     /// The rest window Initialize aligns on (`window`).
     window: RestWindow,
-    /// A Null is running (its samples fill the window even after a first Initialize).
+    /// A Null started and no Initialize has closed its window yet (its samples fill the
+    /// window even after a first Initialize; after the Null's end only the turned sums go on).
     window_open: bool,
     /// Initialize came with no window at all (no Null ran before it): the attitude is taken
     /// from the first sample that arrives.
@@ -490,17 +496,23 @@ impl Filter {
         // of vigorous motion can leave a third of g: BROAD's trial 16), its σ saying how far
         // it is from g.
         let moving_mean = self.window.turned_force_mean_m_s2();
+        // A still Null's means are in the body frame of its end; the board may have turned
+        // since (the Cockpit's keys: Null, then Initialize a while later), and the gyros,
+        // whose records then had the offsets taken off, carry the means through that turn.
+        let current_from_null = self.window.closed_from_current().inverse();
+        let turned_since_null = current_from_null.angle() > TURNED_SINCE_NULL_RAD;
         let f_found = if still {
             null_means
                 .map(|(f, _)| f)
                 .filter(plausible)
                 .or(Some(self.window.accel_m_s2.mean).filter(plausible))
+                .map(|f| current_from_null * f)
         } else {
             Some(moving_mean).filter(|f| f.norm() > 0.1 * STANDARD_GRAVITY_M_S2)
         };
         let f_mean = f_found.unwrap_or(Vector3::z() * STANDARD_GRAVITY_M_S2);
         let mag_mean = if still {
-            self.window.mag_ut.mean
+            current_from_null * self.window.mag_ut.mean
         } else {
             self.window.turned_field_mean_ut()
         };
@@ -574,7 +586,7 @@ impl Filter {
         let gyrocompass = self
             .settings
             .gyrocompass_bias_rad_s
-            .filter(|_| !self.initialized && still)
+            .filter(|_| !self.initialized && still && !turned_since_null)
             .filter(|_| self.settings.earth != crate::nav::earth::EarthRotation::Off)
             .and_then(|bias| {
                 self.gyrocompass_over(
@@ -611,11 +623,14 @@ impl Filter {
             }
         }
         self.world_from_body = world_from_body;
-        // A Null's offsets took up the Earth's rate at this attitude (the seed's procedure:
-        // the board rests from the Null to Initialize).
-        self.earth.set_null_attitude(
-            null_means.map(|_| world_from_body.to_rotation_matrix().into_inner()),
-        );
+        // A Null's offsets took up the Earth's rate at the attitude the board had then (the
+        // seed's procedure: the board rests from the Null to Initialize; where it turned in
+        // between, the gyros say by how much).
+        self.earth.set_null_attitude(null_means.map(|_| {
+            (world_from_body * current_from_null)
+                .to_rotation_matrix()
+                .into_inner()
+        }));
         self.translation = Translation::default();
         self.gyro_bias = Vector3::zeros();
         self.gyro_bias_fast = Vector3::zeros();
@@ -632,6 +647,10 @@ impl Filter {
             + self.noise.accel_m_s2_rt_hz.powi(2) / (n_window * dt))
             .sqrt()
             / STANDARD_GRAVITY_M_S2;
+        // No mean force to read a tilt from: level, knowing nothing.
+        if f_found.is_none() {
+            tilt_sigma = MAX_MOVING_TILT_SIGMA_RAD;
+        }
         let mut gyro_bias_sigma = s.initial_gyro_bias_rad_s;
         let in_motion = (!still).then(|| {
             // The window's mean force is gravity plus the mean acceleration over it: a
@@ -650,10 +669,6 @@ impl Filter {
                 .min(MAX_MOVING_TILT_SIGMA_RAD);
             // No rest gave the offsets: the gyros' turn-on bias is all there is.
             gyro_bias_sigma = s.unnulled_gyro_bias_rad_s;
-            // No mean force to read a tilt from: level, knowing nothing.
-            if f_found.is_none() {
-                tilt_sigma = MAX_MOVING_TILT_SIGMA_RAD;
-            }
             MotionStart {
                 stillness,
                 tilt_sigma_deg: tilt_sigma.to_degrees(),
@@ -731,7 +746,8 @@ impl Filter {
         // detector has had twice its hold time to call the rest, an unheld record is no end.
         self.north = gyrocompass.map(|_| {
             let offset = null_means.map_or_else(Vector3::zeros, |_| self.window.gyro_rad_s.mean);
-            let last_s = self.window.span_s.map_or(0.0, |(_, t1)| t1);
+            // From the last record before Initialize: the detector starts afresh there.
+            let last_s = self.window.last_record_s().unwrap_or(0.0);
             RestNorth::start(
                 self.window.gyro_rad_s.mean,
                 self.window.gyro_rad_s.n,

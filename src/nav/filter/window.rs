@@ -9,8 +9,7 @@
 //! and a window holding both would read the offsets' step as a motion (and as noise). The
 //! turned sums go on to Initialize, which aligns on the last sample's frame.
 
-use crate::nav::filter::grade::Differences;
-use crate::nav::stillness::{self, Spread, Stillness};
+use crate::nav::stillness::{self, Differences, Spread, Stillness};
 use crate::sample::SiSample;
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -36,7 +35,9 @@ pub(super) struct RestWindow {
     /// A Null ended: the statistics stand as they are until the window starts again.
     judged: bool,
     /// The window's frame turned by the gyros: first-sample body from current body.
-    turn: UnitQuaternion<f64>,
+    first_from_current: UnitQuaternion<f64>,
+    /// The same when the statistics closed (the Null's end), where they did.
+    first_from_closed: Option<UnitQuaternion<f64>>,
     /// The specific forces and fields summed in the first sample's frame, with their counts.
     force_sum_first_m_s2: Vector3<f64>,
     forces_turned: u64,
@@ -57,7 +58,8 @@ impl Default for RestWindow {
             mag_steps: Differences::default(),
             span_s: None,
             judged: false,
-            turn: UnitQuaternion::identity(),
+            first_from_current: UnitQuaternion::identity(),
+            first_from_closed: None,
             force_sum_first_m_s2: Vector3::zeros(),
             forces_turned: 0,
             mag_sum_first_ut: Vector3::zeros(),
@@ -76,6 +78,7 @@ impl RestWindow {
     /// The Null ended: its statistics are judged as they stand.
     pub fn close_statistics(&mut self) {
         self.judged = true;
+        self.first_from_closed = Some(self.first_from_current);
     }
 
     /// One record (finite; `mag_body_ut` where the source has a usable field). The rates
@@ -110,14 +113,14 @@ impl RestWindow {
                 } else {
                     0.5 * (w0 + w1)
                 };
-                self.turn *= UnitQuaternion::from_scaled_axis(rate * dt);
+                self.first_from_current *= UnitQuaternion::from_scaled_axis(rate * dt);
             }
         }
         self.previous_rate_rad_s = Some((imu.gyro_body_rad_s, imu.t_s));
-        self.force_sum_first_m_s2 += self.turn * imu.accel_body_m_s2;
+        self.force_sum_first_m_s2 += self.first_from_current * imu.accel_body_m_s2;
         self.forces_turned += 1;
         if let Some(m) = mag_body_ut {
-            self.mag_sum_first_ut += self.turn * m;
+            self.mag_sum_first_ut += self.first_from_current * m;
             self.fields_turned += 1;
         }
     }
@@ -145,12 +148,29 @@ impl RestWindow {
 
     /// The mean specific force with every sample turned into the last one's frame, m/s².
     pub fn turned_force_mean_m_s2(&self) -> Vector3<f64> {
-        self.turn.inverse() * (self.force_sum_first_m_s2 / self.forces_turned.max(1) as f64)
+        self.first_from_current.inverse()
+            * (self.force_sum_first_m_s2 / self.forces_turned.max(1) as f64)
     }
 
     /// The mean field with every sample turned into the last one's frame, µT.
     pub fn turned_field_mean_ut(&self) -> Vector3<f64> {
-        self.turn.inverse() * (self.mag_sum_first_ut / self.fields_turned.max(1) as f64)
+        self.first_from_current.inverse()
+            * (self.mag_sum_first_ut / self.fields_turned.max(1) as f64)
+    }
+
+    /// The board's turn since the statistics closed (the Null's end), by the gyros: the body
+    /// frame then from the current one (the identity where they never closed). The records
+    /// after a Null carry its offsets, so this turn is the board's own.
+    pub fn closed_from_current(&self) -> UnitQuaternion<f64> {
+        self.first_from_closed
+            .map_or_else(UnitQuaternion::identity, |c| {
+                c.inverse() * self.first_from_current
+            })
+    }
+
+    /// The time of the last record the window saw (also after its statistics closed), s.
+    pub fn last_record_s(&self) -> Option<f64> {
+        self.previous_rate_rad_s.map(|(_, t)| t)
     }
 
     /// How long the turned sums ran, s, at `dt_s` a sample.
@@ -203,6 +223,40 @@ mod tests {
     }
 
     #[test]
+    fn a_digital_imus_interval_means_turn_the_window_by_each_sample_alone() {
+        // A board at rest, then turning at 30 °/s about x, read by a digital IMU: each sample
+        // is the rate averaged over the interval ending at it, so the interval turns by it
+        // alone — where the trapezoid puts the step half a sample late (0.15°).
+        let rate_at = |k: u64| if k < 50 { 0.0 } else { 30f64.to_radians() };
+        let record = |k: u64| {
+            let angle: f64 = (1..=k).map(|j| rate_at(j) * 0.01).sum();
+            SiSample {
+                seq: k,
+                t_s: k as f64 / 100.0,
+                accel_body_m_s2: UnitQuaternion::from_scaled_axis(Vector3::x() * angle).inverse()
+                    * Vector3::z()
+                    * G,
+                gyro_body_rad_s: Vector3::x() * rate_at(k),
+                mag_body_ut: None,
+                temp_c: None,
+            }
+        };
+        let last = record(100).accel_body_m_s2;
+        for (interval_mean, agrees) in [(true, true), (false, false)] {
+            let mut w = RestWindow::default();
+            for k in 0..=100 {
+                w.add(&record(k), None, interval_mean);
+            }
+            let off_deg = w.turned_force_mean_m_s2().angle(&last).to_degrees();
+            if agrees {
+                assert!(off_deg < 1e-6, "{off_deg}°");
+            } else {
+                assert!(off_deg > 0.05, "{off_deg}°");
+            }
+        }
+    }
+
+    #[test]
     fn after_the_null_the_statistics_stand_and_the_turn_goes_on() {
         let mut w = RestWindow::default();
         for k in 0..50 {
@@ -218,5 +272,9 @@ mod tests {
         assert_eq!(w.span_s, Some((0.0, 0.49)));
         assert!((w.turned_force_mean_m_s2() - turning(100).accel_body_m_s2).norm() < 1e-9);
         assert!((w.turned_span_s(0.01) - 1.01).abs() < 1e-12);
+        // The turn since the statistics closed: 51 steps at 30 °/s, the last record's time.
+        let since_deg = w.closed_from_current().angle().to_degrees();
+        assert!((since_deg - 15.3).abs() < 1e-9, "{since_deg}");
+        assert_eq!(w.last_record_s(), Some(1.0));
     }
 }
