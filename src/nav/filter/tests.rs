@@ -1259,3 +1259,61 @@ fn a_navigation_grade_imu_left_at_rest_refines_north_as_its_window_grows_and_sto
         rms(after_sq)
     );
 }
+
+/// The Cockpit's way: a Null, a pause of two seconds, then Initialize. The records after the
+/// Null have its offsets taken off; north, found at Initialize from the Null's window, is
+/// refined over the rest that goes on — its deadline counted from the last record before
+/// Initialize (from the Null's end, the first unheld record came past it and north was never
+/// refined).
+#[test]
+fn north_is_refined_after_a_pause_between_the_null_and_initialize() {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let (_, rate_body, fog) = fibre_optic_board_facing_120_at_30_n();
+    let dt = 0.01;
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
+    let gyro = Normal::new(0.0, fog / f64::sqrt(dt)).unwrap();
+    let accel = Normal::new(0.0, 20e-6 * G / f64::sqrt(dt)).unwrap();
+    let mut record = |i: usize, offset: &Vector3<f64>| {
+        let mut s = sample(i as f64 * dt, &UnitQuaternion::identity(), Vector3::zeros());
+        s.gyro_body_rad_s = rate_body + Vector3::from_fn(|_, _| gyro.sample(&mut rng)) - offset;
+        s.accel_body_m_s2 =
+            Vector3::new(0.0, 0.0, G) + Vector3::from_fn(|_, _| accel.sample(&mut rng));
+        s
+    };
+    let mut f = Filter::new(FilterSettings::for_unknown_imu());
+    let mut ev = Vec::new();
+    f.rest_window_start();
+    let (mut force_sum, mut rate_sum) = (Vector3::zeros(), Vector3::zeros());
+    for i in 0..200 {
+        let s = record(i, &Vector3::zeros());
+        force_sum += s.accel_body_m_s2;
+        rate_sum += s.gyro_body_rad_s;
+        f.process(&s, &mut ev);
+    }
+    // The Null's offsets: its mean rate (a log's Null leaves the accelerometers alone).
+    let offset = rate_sum / 200.0;
+    f.null_ended();
+    for i in 200..400 {
+        f.process(&record(i, &offset), &mut ev);
+    }
+    f.initialize(Some((force_sum / 200.0, Vector3::zeros())), &mut ev);
+    assert!(
+        ev.iter().any(|e| matches!(
+            e,
+            FilterEvent::Started {
+                heading: HeadingStart::EarthRotation,
+                ..
+            }
+        )),
+        "{ev:?}"
+    );
+    for i in 400..400 + 3200 {
+        f.process(&record(i, &offset), &mut ev);
+    }
+    let refined = ev
+        .iter()
+        .filter(|e| matches!(e, FilterEvent::NorthRefined { .. }))
+        .count();
+    assert!(refined >= 3, "north refined {refined} times: {ev:?}");
+}
