@@ -32,11 +32,10 @@ pub(super) struct RestWindow {
     mag_steps: Differences,
     /// First and last sensor time of the statistics, s (their mean sample interval).
     pub span_s: Option<(f64, f64)>,
-    /// A Null ended: the statistics stand as they are until the window starts again.
-    judged: bool,
     /// The window's frame turned by the gyros: first-sample body from current body.
     first_from_current: UnitQuaternion<f64>,
-    /// The same when the statistics closed (the Null's end), where they did.
+    /// The same when the statistics closed (the Null's end), where they did: from then on
+    /// they stand as they are until the window starts again.
     first_from_closed: Option<UnitQuaternion<f64>>,
     /// The specific forces and fields summed in the first sample's frame, with their counts.
     force_sum_first_m_s2: Vector3<f64>,
@@ -57,7 +56,6 @@ impl Default for RestWindow {
             gyro_steps: Differences::default(),
             mag_steps: Differences::default(),
             span_s: None,
-            judged: false,
             first_from_current: UnitQuaternion::identity(),
             first_from_closed: None,
             force_sum_first_m_s2: Vector3::zeros(),
@@ -77,7 +75,6 @@ impl RestWindow {
 
     /// The Null ended: its statistics are judged as they stand.
     pub fn close_statistics(&mut self) {
-        self.judged = true;
         self.first_from_closed = Some(self.first_from_current);
     }
 
@@ -92,7 +89,7 @@ impl RestWindow {
         mag_body_ut: Option<&Vector3<f64>>,
         rate_is_interval_mean: bool,
     ) {
-        if !self.judged {
+        if self.first_from_closed.is_none() {
             let first = self.span_s.map_or(imu.t_s, |(t0, _)| t0);
             self.span_s = Some((first, imu.t_s));
             self.accel_m_s2.add(&imu.accel_body_m_s2);
